@@ -1,0 +1,16 @@
+# Soft Actor-Critic + HER (ideas/algorithms/sac.py declares types, ranges and help).
+name: sac
+n_critics: 2
+gamma: 0.95
+tau: 0.05
+actor_lr: 0.001
+critic_lr: 0.001
+alpha_lr: 0.001
+alpha: 0.1
+learn_alpha: true
+hidden: [256, 256, 256]
+batch_size: 256
+buffer_size: 1000000
+her_k: 4
+updates_per_step: 1.0
+norm_clip: 5.0

@@ -1,0 +1,18 @@
+# Defaults of every run; override any key on the command line, e.g. `seed=3 algorithm.gamma=0.98`.
+defaults:
+  - algorithm: sac
+  - env: FetchReach
+  - _self_
+
+seed: 1
+n_epochs: 10
+epoch_steps: 1000        # env steps per epoch per worker
+eval_episodes: 10        # deterministic test episodes per epoch per worker
+torch_threads: 1
+device: cpu
+mlflow:
+  tracking_uri: sqlite:///mlflow.db
+  experiment: ideas
+early_stop:
+  success_rate: null     # e.g. 0.95 to stop once reached
+  patience: 1

@@ -1,0 +1,1 @@
+"""Goal-conditioned environments by name, and the one factory that builds them."""

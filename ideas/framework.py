@@ -1,0 +1,239 @@
+"""The framework base class: environment loop, HER buffer, normalisation, epochs, evaluation and logging.
+
+An algorithm plugin subclasses :class:`Framework`, builds its networks in ``__init__``, and implements
+:meth:`Framework.act` and :meth:`Framework.train`. Everything else (rollouts, relabelling, normalisation,
+MPI synchronisation, MLflow) happens here, so a plugin never touches it.
+"""
+
+from __future__ import annotations
+
+import abc
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from typing import ClassVar, NamedTuple
+
+import gymnasium as gym
+import numpy as np
+import torch
+from torch import nn
+
+from ideas import mpi
+from ideas.her import Episode, HerReplayBuffer
+from ideas.hyperparameters import hyper
+from ideas.normalizer import RunningNormalizer
+from ideas.progress import Progress
+from ideas.settings import RunSettings
+from ideas.tracking import Tracker
+
+RANK_SEED_OFFSET = 1_000
+EVAL_SEED_OFFSET = 100_000
+
+
+@dataclass(frozen=True)
+class FrameworkHyperparameters:
+    """Hyperparameters every plugin inherits: replay, relabelling, normalisation and update schedule."""
+
+    batch_size: int = hyper(256, "transitions per gradient step", low=1)
+    buffer_size: int = hyper(1_000_000, "replay capacity in transitions (per worker)", low=1)
+    her_k: int = hyper(4, "HER 'future' goals per real goal; relabel probability k/(k+1)", low=0)
+    updates_per_step: float = hyper(1.0, "gradient steps per env step (per worker)", low=0.0, low_open=True)
+    norm_clip: float = hyper(5.0, "normalised observations and goals are clipped to ±norm_clip", low=0.0, low_open=True)
+
+
+class Batch(NamedTuple):
+    """A training batch as tensors on the training device.
+
+    Attributes:
+        inputs: (B, obs_dim + goal_dim), normalised observation and goal at t.
+        actions: (B, act_dim) in [-1, 1].
+        rewards: (B,) for the (possibly relabelled) goal.
+        next_inputs: (B, obs_dim + goal_dim) at t + 1, same goal.
+    """
+
+    inputs: torch.Tensor
+    actions: torch.Tensor
+    rewards: torch.Tensor
+    next_inputs: torch.Tensor
+
+
+EnvFactory = Callable[[], gym.Env]
+
+
+class Framework(abc.ABC):
+    """Base class of every algorithm plugin.
+
+    Subclasses declare ``Hyperparameters`` (a dataclass extending :class:`FrameworkHyperparameters`),
+    build their networks in ``__init__`` after calling ``super().__init__``, and implement :meth:`act`,
+    :meth:`train` and :meth:`modules`.
+    """
+
+    Hyperparameters: ClassVar[type] = FrameworkHyperparameters
+
+    def __init__(self, make_env: EnvFactory, hp: FrameworkHyperparameters, run: RunSettings) -> None:
+        self.hp = hp
+        self.run = run
+        self.device = torch.device(run.device)
+        self.rank = mpi.rank()
+        self.world_size = mpi.world_size()
+        torch.manual_seed(run.seed)
+        self.rng = np.random.default_rng(run.seed + RANK_SEED_OFFSET * self.rank)
+        self.env = make_env()
+        self.eval_env = make_env()
+        self._env_seed: int | None = run.seed + RANK_SEED_OFFSET * self.rank
+        self._eval_seed: int | None = self._env_seed + EVAL_SEED_OFFSET
+        self.env.action_space.seed(self._env_seed)
+        spaces = self.env.observation_space
+        self.obs_dim = spaces["observation"].shape[0]
+        self.goal_dim = spaces["desired_goal"].shape[0]
+        self.act_dim = self.env.action_space.shape[0]
+        self.input_dim = self.obs_dim + self.goal_dim
+        self.horizon = self.env.spec.max_episode_steps
+        self.obs_norm = RunningNormalizer(self.obs_dim, clip=hp.norm_clip)
+        self.goal_norm = RunningNormalizer(self.goal_dim, clip=hp.norm_clip)
+        reward_fn = self.env.unwrapped.compute_reward
+        self.buffer = HerReplayBuffer(
+            capacity=hp.buffer_size,
+            horizon=self.horizon,
+            obs_dim=self.obs_dim,
+            goal_dim=self.goal_dim,
+            act_dim=self.act_dim,
+            her_k=hp.her_k,
+            reward_fn=lambda achieved, desired: reward_fn(achieved, desired, None),
+            rng=self.rng,
+        )
+        self.env_steps = 0
+        self.epoch = 0
+
+    # ----------------------------------------------------------------- plugin interface
+    @abc.abstractmethod
+    def act(self, inputs: torch.Tensor, deterministic: bool) -> torch.Tensor:
+        """Actions (B, act_dim) in [-1, 1] for normalised inputs (B, input_dim)."""
+
+    @abc.abstractmethod
+    def train(self, batch: Batch) -> dict[str, torch.Tensor]:
+        """One update on ``batch``; returns scalar tensors to average over the epoch and log as ``train/<key>``."""
+
+    @abc.abstractmethod
+    def modules(self) -> dict[str, nn.Module]:
+        """Every module holding trained state (networks, target networks, temperature), by name."""
+
+    def policy_state(self) -> dict[str, torch.Tensor]:
+        """What a deployed policy needs; saved as the final checkpoint artifact."""
+        return {}
+
+    # ----------------------------------------------------------------- services for plugins
+    def optimize(self, optimizer: torch.optim.Optimizer, loss: torch.Tensor) -> None:
+        """Backpropagate ``loss``, average the gradients over all workers, and take one optimiser step."""
+        optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        if self.world_size > 1:
+            mpi.average_gradients(p for group in optimizer.param_groups for p in group["params"])
+        optimizer.step()
+
+    # ----------------------------------------------------------------- the loop
+    def learn(self, tracker: Tracker, progress: Progress) -> list[dict[str, float]]:
+        """Train for ``run.n_epochs`` epochs (or until early stopping); returns the per-epoch metrics."""
+        mpi.broadcast_tensors(self._all_tensors())
+        episodes_per_epoch = self.run.epoch_steps // self.horizon
+        updates_per_episode = max(1, round(self.hp.updates_per_step * self.horizon))
+        history: list[dict[str, float]] = []
+        streak = 0
+        while self.epoch < self.run.n_epochs:
+            start = time.perf_counter()
+            sums: dict[str, torch.Tensor] = {}
+            for _ in range(episodes_per_epoch):
+                self._store(self.collect_episode())
+                for _ in range(updates_per_episode):
+                    for key, value in self.train(self.sample_batch()).items():
+                        sums[key] = sums.get(key, 0.0) + value.detach()
+                progress.advance(self.horizon * self.world_size)
+            self.epoch += 1
+            metrics = {f"train/{k}": float(v) / (episodes_per_epoch * updates_per_episode) for k, v in sums.items()}
+            metrics |= self.evaluate()
+            elapsed = time.perf_counter() - start
+            metrics["time/env_steps"] = float(self.env_steps)
+            metrics["time/steps_per_s"] = episodes_per_epoch * self.horizon * self.world_size / elapsed
+            metrics["time/epoch"] = float(self.epoch)
+            history.append(metrics)
+            tracker.log_metrics(metrics, step=self.env_steps)
+            progress.epoch_done(self.epoch, self.env_steps, metrics["test/success_rate"], metrics["time/steps_per_s"])
+            streak = streak + 1 if self._reached_goal(metrics) else 0
+            if streak >= self.run.early_stop.patience:
+                break
+        return history
+
+    def _reached_goal(self, metrics: dict[str, float]) -> bool:
+        threshold = self.run.early_stop.success_rate
+        return threshold is not None and metrics["test/success_rate"] >= threshold
+
+    def collect_episode(self) -> Episode:
+        """Run one stochastic episode of T steps in this worker's training env."""
+        obs, _ = self.env.reset(seed=self._env_seed)
+        self._env_seed = None
+        observations, achieved, desired, actions = [obs["observation"]], [obs["achieved_goal"]], [], []
+        for _ in range(self.horizon):
+            action = self._policy_action(obs, deterministic=False)
+            desired.append(obs["desired_goal"])
+            actions.append(action)
+            obs, _, terminated, _, _ = self.env.step(self._to_env_action(action))
+            observations.append(obs["observation"])
+            achieved.append(obs["achieved_goal"])
+            if terminated:
+                raise RuntimeError("goal-conditioned envs must run to their time limit; this one terminated early")
+        self.env_steps += self.horizon * self.world_size
+        return Episode(
+            observations=np.asarray(observations, np.float32),
+            achieved_goals=np.asarray(achieved, np.float32),
+            desired_goals=np.asarray(desired, np.float32),
+            actions=np.asarray(actions, np.float32),
+        )
+
+    def evaluate(self) -> dict[str, float]:
+        """Deterministic test episodes on every worker; success is ``info['is_success']`` at the final step.
+
+        Returns the mean success rate and mean episode return over all workers' episodes.
+        """
+        successes, returns = 0.0, 0.0
+        for _ in range(self.run.eval_episodes):
+            obs, _ = self.eval_env.reset(seed=self._eval_seed)
+            self._eval_seed = None
+            total, info = 0.0, {}
+            for _ in range(self.horizon):
+                action = self._policy_action(obs, deterministic=True)
+                obs, reward, _, _, info = self.eval_env.step(self._to_env_action(action))
+                total += float(reward)
+            successes += float(info.get("is_success", 0.0))
+            returns += total
+        sums = mpi.allreduce_sum(np.array([successes, returns, self.run.eval_episodes], np.float64))
+        return {"test/success_rate": sums[0] / sums[2], "test/mean_reward": sums[1] / sums[2]}
+
+    def sample_batch(self) -> Batch:
+        """A relabelled, normalised batch of ``hp.batch_size`` transitions as tensors."""
+        t = self.buffer.sample(self.hp.batch_size)
+        goals = self.goal_norm(t.goals)
+        inputs = np.concatenate([self.obs_norm(t.observations), goals], axis=1)
+        next_inputs = np.concatenate([self.obs_norm(t.next_observations), goals], axis=1)
+        return Batch(*(torch.from_numpy(a).to(self.device) for a in (inputs, t.actions, t.rewards, next_inputs)))
+
+    # ----------------------------------------------------------------- helpers
+    def _store(self, episode: Episode) -> None:
+        self.buffer.store(episode)
+        self.obs_norm.update(episode.observations)
+        self.goal_norm.update(np.concatenate([episode.desired_goals, episode.achieved_goals]))
+
+    def _policy_action(self, obs: dict[str, np.ndarray], deterministic: bool) -> np.ndarray:
+        inputs = np.concatenate([self.obs_norm(obs["observation"]), self.goal_norm(obs["desired_goal"])])
+        with torch.no_grad():
+            action = self.act(torch.from_numpy(inputs).to(self.device).unsqueeze(0), deterministic)
+        return action.squeeze(0).cpu().numpy()
+
+    def _to_env_action(self, action: np.ndarray) -> np.ndarray:
+        """Map a policy action in [-1, 1] to the env's action box."""
+        space = self.env.action_space
+        return np.clip(space.low + (action + 1.0) * 0.5 * (space.high - space.low), space.low, space.high)
+
+    def _all_tensors(self) -> Iterable[torch.Tensor]:
+        for module in self.modules().values():
+            yield from module.parameters()
+            yield from module.buffers()

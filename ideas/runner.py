@@ -1,0 +1,115 @@
+"""Runs one validated training job: builds the plugin, tracks it in MLflow, writes its artifacts.
+
+Every exit path closes the MLflow run: FINISHED, FAILED on an exception, KILLED on Ctrl-C.
+"""
+
+from __future__ import annotations
+
+import shlex
+import subprocess
+import sys
+from functools import partial
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from ideas import mpi
+from ideas.checkpoint import save_atomic
+from ideas.config import RunSpec
+from ideas.envs.registry import make_env
+from ideas.framework import Framework
+from ideas.learning_curve import plot_success
+from ideas.progress import Progress
+from ideas.tracking import MlflowTracker, NullTracker, Tracker, mark_run_failed
+
+EXIT_INTERRUPTED = 130
+
+
+def build_agent(spec: RunSpec) -> Framework:
+    """The plugin instance for ``spec``, with its training and evaluation envs."""
+    torch.set_num_threads(spec.run.torch_threads)
+    make = partial(make_env, spec.env_name, spec.env_params)
+    return spec.algorithm(make, spec.algorithm_hp, spec.run)
+
+
+def execute(spec: RunSpec, config_yaml: str, output_dir: Path) -> int:
+    """Train ``spec`` to the end; returns the process exit code.
+
+    Rank 0 owns the MLflow run; other ranks track nothing. If any rank raises under MPI, the run is marked
+    FAILED and the whole job is aborted so no worker waits forever in a collective.
+    """
+    agent = build_agent(spec)
+    tracker: Tracker = NullTracker()
+    run_id = None
+    status = "FAILED"
+    try:
+        if mpi.is_root():
+            tracker = MlflowTracker(
+                spec.run.mlflow.tracking_uri, spec.run.mlflow.experiment, spec.params(agent.world_size), run_tags()
+            )
+        run_id = mpi.broadcast(tracker.run_id)
+        total = spec.run.n_epochs * spec.run.epoch_steps * agent.world_size
+        progress = Progress(total, spec.run.n_epochs, enabled=mpi.is_root())
+        try:
+            history = agent.learn(tracker, progress)
+        finally:
+            progress.close()
+        if mpi.is_root():
+            write_artifacts(agent, spec, history, config_yaml, output_dir, tracker)
+        status = "FINISHED"
+        return 0
+    except KeyboardInterrupt:
+        status = "KILLED"
+        return EXIT_INTERRUPTED
+    except Exception as exc:
+        if agent.world_size > 1:
+            if run_id is not None and not mpi.is_root():
+                mark_run_failed(spec.run.mlflow.tracking_uri, run_id)
+            tracker.end("FAILED")
+            mpi.abort_on_error(exc)
+        raise
+    finally:
+        tracker.end(status)
+
+
+def write_artifacts(
+    agent: Framework,
+    spec: RunSpec,
+    history: list[dict[str, float]],
+    config_yaml: str,
+    output_dir: Path,
+    tracker: Tracker,
+) -> None:
+    """The resolved config, the final policy checkpoint and the learning curve, saved and logged."""
+    output_dir.mkdir(parents=True, exist_ok=True)
+    config_path = output_dir / "config.yaml"
+    config_path.write_text(config_yaml)
+    policy = save_atomic(policy_checkpoint(agent, spec), output_dir / "policy.pt")
+    title = f"{spec.algorithm_name} on {spec.env_name}, seed {spec.run.seed}"
+    curve = plot_success(history, output_dir / "learning_curve.png", title)
+    for path in (config_path, policy, curve):
+        tracker.log_artifact(path)
+
+
+def policy_checkpoint(agent: Framework, spec: RunSpec) -> dict[str, Any]:
+    """What a deployed policy needs: the plugin's policy weights and the normalisers."""
+    norms = {
+        f"{name}.{key}": torch.as_tensor(value)
+        for name, norm in (("obs_norm", agent.obs_norm), ("goal_norm", agent.goal_norm))
+        for key, value in norm.state_dict().items()
+    }
+    params = {k: str(v) for k, v in spec.params(agent.world_size).items()}
+    return {"policy": agent.policy_state(), "normalizers": norms, "params": params}
+
+
+def run_tags() -> dict[str, str]:
+    """Git commit of the code and the command line that started the run."""
+    root = Path(__file__).resolve().parent.parent
+    try:
+        commit = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, timeout=5, check=True
+        ).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        commit = "unknown"
+    return {"mlflow.source.git.commit": commit, "git_commit": commit, "command": shlex.join(sys.argv)}

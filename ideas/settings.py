@@ -1,0 +1,39 @@
+"""Top-level run settings (everything outside ``algorithm.*`` and ``env.*``), declared and validated."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from ideas.hyperparameters import hyper
+
+
+@dataclass(frozen=True)
+class MlflowSettings:
+    """Where runs are recorded."""
+
+    tracking_uri: str = hyper(
+        "sqlite:///mlflow.db", "MLflow tracking URI; the default is an SQLite file in the working directory"
+    )
+    experiment: str = hyper("ideas", "MLflow experiment name")
+
+
+@dataclass(frozen=True)
+class EarlyStopSettings:
+    """Stop before ``n_epochs`` once the test success rate has reached a threshold."""
+
+    success_rate: float | None = hyper(None, "stop when test/success_rate >= this (null: never)", low=0.0, high=1.0)
+    patience: int = hyper(1, "consecutive epochs at or above the threshold before stopping", low=1)
+
+
+@dataclass(frozen=True)
+class RunSettings:
+    """Seeding, schedule, evaluation, threads and tracking of one training run."""
+
+    seed: int = hyper(1, "random seed; worker r uses seed + 1000·r", low=0)
+    n_epochs: int = hyper(10, "training epochs", low=1)
+    epoch_steps: int = hyper(1000, "env steps per epoch per worker (a multiple of the episode length)", low=1)
+    eval_episodes: int = hyper(10, "deterministic test episodes per epoch per worker", low=1)
+    torch_threads: int = hyper(1, "torch threads per process (more collapse throughput on small machines)", low=1)
+    device: str = hyper("cpu", "torch device", choices=("cpu", "cuda"))
+    mlflow: MlflowSettings = field(default_factory=MlflowSettings)
+    early_stop: EarlyStopSettings = field(default_factory=EarlyStopSettings)

@@ -1,0 +1,83 @@
+"""Experiment tracking: MLflow on rank 0, a no-op tracker on every other rank.
+
+``mlflow`` is imported only when a run starts (it takes seconds), so bad input fails fast.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any, Protocol
+
+
+class Tracker(Protocol):
+    """What the framework needs from a tracking backend."""
+
+    run_id: str | None
+
+    def log_metrics(self, metrics: Mapping[str, float], step: int) -> None:
+        """Record scalar metrics at ``step`` (cumulative env steps)."""
+
+    def log_artifact(self, path: Path) -> None:
+        """Attach a file to the run."""
+
+    def end(self, status: str) -> None:
+        """Close the run as FINISHED, FAILED or KILLED."""
+
+
+class NullTracker:
+    """Records nothing (workers other than rank 0)."""
+
+    run_id: str | None = None
+
+    def log_metrics(self, metrics: Mapping[str, float], step: int) -> None:
+        """Ignore metrics."""
+
+    def log_artifact(self, path: Path) -> None:
+        """Ignore artifacts."""
+
+    def end(self, status: str) -> None:
+        """Nothing to close."""
+
+
+class MlflowTracker:
+    """One MLflow run: params, tags, per-epoch metrics and artifacts."""
+
+    def __init__(self, tracking_uri: str, experiment: str, params: Mapping[str, Any], tags: Mapping[str, str]) -> None:
+        import mlflow
+
+        self._mlflow = mlflow
+        mlflow.set_tracking_uri(tracking_uri)
+        mlflow.set_experiment(experiment)
+        self.run_id = mlflow.start_run(tags=dict(tags)).info.run_id
+        try:
+            mlflow.log_params({k: _param_text(v) for k, v in params.items()})
+        except BaseException:
+            self.end("FAILED")
+            raise
+
+    def log_metrics(self, metrics: Mapping[str, float], step: int) -> None:
+        """Record scalar metrics at ``step``."""
+        self._mlflow.log_metrics(dict(metrics), step=step)
+
+    def log_artifact(self, path: Path) -> None:
+        """Upload one file."""
+        self._mlflow.log_artifact(str(path))
+
+    def end(self, status: str) -> None:
+        """Close the run with ``status``."""
+        if self._mlflow.active_run() is not None:
+            self._mlflow.end_run(status=status)
+
+
+def mark_run_failed(tracking_uri: str, run_id: str) -> None:
+    """Mark ``run_id`` FAILED from a process that does not own it (a crashing MPI worker)."""
+    from mlflow.tracking import MlflowClient
+
+    MlflowClient(tracking_uri).set_terminated(run_id, status="FAILED")
+
+
+def _param_text(value: Any) -> str:
+    if isinstance(value, list | tuple):
+        return "[" + ",".join(str(v) for v in value) + "]"
+    return str(value)

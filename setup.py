@@ -1,0 +1,30 @@
+"""Installation script for the ``ideas`` goal-conditioned RL framework."""
+
+from setuptools import find_packages, setup
+
+setup(
+    name="ideas",
+    version="0.1.0",
+    description="Goal-conditioned deep RL in MuJoCo: SAC, HER, MPI workers, Hydra and MLflow.",
+    packages=find_packages(include=["ideas", "ideas.*"]),
+    python_requires=">=3.10",
+    install_requires=[
+        "torch>=2.2,<3",
+        "gymnasium>=1.0,<2",
+        "gymnasium-robotics>=1.3,<2",
+        # Fetch envs of gymnasium-robotics 1.4.2 crash in set_joint_qpos on mujoco >= 3.12.
+        "mujoco>=3.1,<3.12",
+        "mlflow>=2.10,<4",
+        "hydra-core>=1.3,<1.4",
+        "omegaconf>=2.3,<2.4",
+        "mpi4py>=4.0",
+        "mpich>=4.1",
+        "matplotlib>=3.7",
+        "tqdm>=4.60",
+        "numpy>=1.24",
+    ],
+    extras_require={
+        "dev": ["pytest>=8", "ruff>=0.5"],
+        "bench": ["stable-baselines3>=2.3"],
+    },
+)
