@@ -4,14 +4,17 @@
 """
 
 import sys
+from pathlib import Path
 
 import hydra
 from omegaconf import DictConfig
 
-from ideas.cli import mpi_overrides, run_job
+from ideas.cli import EXIT_BAD_INPUT, composition_error, mpi_overrides, run_job
+
+CONFIG_DIR = Path(__file__).resolve().parent.parent / "conf"
 
 
-@hydra.main(version_base=None, config_path="../conf", config_name="config")
+@hydra.main(version_base=None, config_path=str(CONFIG_DIR), config_name="config")
 def main(cfg: DictConfig) -> None:
     """Hydra task: validate, train, exit non-zero on failure."""
     code = run_job(cfg)
@@ -20,5 +23,8 @@ def main(cfg: DictConfig) -> None:
 
 
 if __name__ == "__main__":
+    problem = composition_error(sys.argv[1:], CONFIG_DIR)
+    if problem:
+        sys.exit(f"error: {problem}")
     sys.argv += mpi_overrides(sys.argv[1:])
     main()

@@ -34,6 +34,30 @@ def run_job(cfg: DictConfig) -> int:
     return execute(spec, OmegaConf.to_yaml(cfg, resolve=True), output_dir)
 
 
+def composition_error(argv: list[str], config_dir: Path) -> str | None:
+    """One line describing why Hydra cannot compose ``argv`` (unknown group option or key), else None.
+
+    Hydra's own report of these errors spans many lines; this check composes the same overrides first.
+    Command lines with flags or a changed config search path are left to Hydra.
+    """
+    if any(a.startswith(("-", "hydra.searchpath", "hydra/")) for a in argv):
+        return None
+    argv = [a for a in argv if not a.startswith("hydra.")]
+    from hydra import compose, initialize_config_dir
+    from hydra.errors import HydraException, MissingConfigException
+
+    try:
+        with initialize_config_dir(config_dir=str(config_dir.resolve()), version_base=None):
+            compose("config", overrides=argv)
+    except MissingConfigException as exc:
+        group, _, option = (exc.missing_cfg_file or "").partition("/")
+        return f"unknown {group} '{option}'; available: {', '.join(exc.options or [])} (pass {group}=<one of them>)"
+    except HydraException as exc:
+        first = str(exc).splitlines()[0]
+        return f"{first} Unknown key or bad override syntax; `--help` lists the keys."
+    return None
+
+
 def mpi_overrides(argv: list[str]) -> list[str]:
     """Extra Hydra overrides so all MPI ranks share rank 0's output directory and only rank 0 writes logs."""
     if mpi.world_size() == 1:

@@ -184,5 +184,6 @@ def _type_name(tp: Any) -> str:
         inner = [_type_name(a) for a in args if a is not type(None)]
         return " or ".join(inner) + (" or null" if type(None) in args else "")
     if origin is tuple:
-        return f"a list of {_type_name(args[0])}s"
+        plural = {int: "integers", float: "floats", str: "strings", bool: "booleans"}
+        return f"a list of {plural.get(args[0], str(args[0]))}"
     return {int: "an integer", float: "a float", str: "a string", bool: "a boolean (true|false)"}.get(tp, str(tp))

@@ -1,0 +1,80 @@
+"""SAC: the soft TD target on a hand-computed batch, the α update direction, Polyak averaging, learning."""
+
+import math
+
+import pytest
+import torch
+
+from tests.conftest import learn_quietly, make_agent
+
+
+@pytest.fixture
+def sac():
+    return make_agent("algorithm=sac", "algorithm.hidden=[16,16]", "algorithm.n_critics=3")
+
+
+def test_soft_target_matches_hand_computation(sac):
+    with torch.no_grad():
+        sac.temperature.log_alpha.fill_(math.log(0.5))
+    rewards = torch.tensor([-1.0, 0.0])
+    next_q = torch.tensor([[-2.0, -1.0], [-3.0, 0.5], [-2.5, -0.2]])  # (N=3, B=2)
+    next_log_prob = torch.tensor([1.0, -2.0])
+    # y = r + γ (min_i Q̄_i - α log π): γ = 0.95, α = 0.5
+    expected = torch.tensor([-1.0 + 0.95 * (-3.0 - 0.5 * 1.0), 0.0 + 0.95 * (-1.0 + 0.5 * 2.0)])
+    torch.testing.assert_close(sac.soft_target(rewards, next_q, next_log_prob), expected)
+
+
+@pytest.mark.parametrize(("log_prob", "direction"), [(5.0, +1), (-5.0, -1)])
+def test_alpha_grows_when_entropy_is_below_target_and_shrinks_above(sac, log_prob, direction, monkeypatch):
+    """Target entropy is -dim(A) = -4: log π = 5 means entropy -5 < -4, so α must increase."""
+    batch = sac_batch(sac)
+    before = float(sac.temperature.alpha)
+
+    def fixed_actor(inputs, deterministic=False):
+        actions = torch.zeros(inputs.shape[0], sac.act_dim, requires_grad=True)
+        return actions, torch.full((inputs.shape[0],), log_prob) + 0 * actions.sum(-1)
+
+    monkeypatch.setattr(sac, "actor", fixed_actor)
+    sac.actor_optimizer = torch.optim.SGD([torch.zeros(1, requires_grad=True)], lr=0.0)
+    sac.update_actor_and_temperature(batch)
+    after = float(sac.temperature.alpha)
+    assert (after - before) * direction > 0
+
+
+def test_fixed_alpha_stays_fixed():
+    agent = make_agent("algorithm.hidden=[16]", "algorithm.learn_alpha=false", "algorithm.alpha=0.3")
+    agent.update_actor_and_temperature(sac_batch(agent))
+    assert float(agent.temperature.alpha) == pytest.approx(0.3)
+
+
+def test_polyak_averaging_moves_targets_by_tau(sac):
+    online = sac.critics.layers[0].weight
+    with torch.no_grad():
+        sac.target_critics.layers[0].weight.zero_()
+        online.fill_(2.0)
+    sac.update_target_critics()
+    torch.testing.assert_close(sac.target_critics.layers[0].weight, torch.full_like(online, 2.0 * 0.05))
+
+
+def test_train_reduces_critic_loss_on_a_fixed_batch(sac):
+    batch = sac_batch(sac)
+    first = float(sac.update_critics(batch, batch.rewards)["critic_loss"])
+    for _ in range(50):
+        last = float(sac.update_critics(batch, batch.rewards)["critic_loss"])
+    assert last < 0.5 * first
+
+
+def test_short_run_logs_every_metric_once_per_epoch(tiny):
+    agent = make_agent(*tiny)
+    history = learn_quietly(agent)
+    assert len(history) == 2
+    for metrics in history:
+        for key in ("test/success_rate", "test/mean_reward", "train/critic_loss", "train/actor_loss", "train/alpha"):
+            assert math.isfinite(metrics[key])
+        assert 0.0 <= metrics["test/success_rate"] <= 1.0
+    assert [m["time/env_steps"] for m in history] == [50.0, 100.0]
+
+
+def sac_batch(agent):
+    agent._store(agent.collect_episode())
+    return agent.sample_batch()

@@ -1,0 +1,108 @@
+"""variance_sac: eq. (9)-(11) on hand-computed batches, S in [0, 1], λ = 0 reproduces SAC exactly."""
+
+import math
+
+import pytest
+import torch
+
+from ideas.algorithms.variance_sac import VarianceRange
+from tests.conftest import learn_quietly, make_agent
+
+REWARDS = torch.tensor([-1.0, 0.0, -1.0])
+NEXT_Q = torch.tensor([[-1.0, -2.0, 0.0], [-3.0, -2.0, 0.0], [-2.0, -2.0, 3.0]])  # (N=3, B=3)
+NEXT_LOG_PROB = torch.tensor([0.5, -1.0, 2.0])
+S = torch.tensor([0.2, 0.0, 1.0])
+GAMMA, ALPHA = 0.95, 0.5
+
+
+def vsac(*overrides):
+    agent = make_agent("algorithm=variance_sac", "algorithm.hidden=[16,16]", *overrides)
+    with torch.no_grad():
+        agent.temperature.log_alpha.fill_(math.log(ALPHA))
+    return agent
+
+
+def test_variance_normalisation_of_eq9_by_hand():
+    vr = VarianceRange(momentum=0.5)
+    vr.update(torch.tensor([1.0, 3.0, 5.0]))
+    assert (vr.low, vr.high) == (1.0, 5.0)
+    torch.testing.assert_close(vr.normalise(torch.tensor([1.0, 2.0, 5.0])), torch.tensor([0.0, 0.25, 1.0]))
+    vr.update(torch.tensor([3.0, 9.0]))  # EMA: low = 0.5·1 + 0.5·3 = 2, high = 0.5·5 + 0.5·9 = 7
+    assert (vr.low, vr.high) == (2.0, 7.0)
+    s = vr.normalise(torch.tensor([0.0, 4.5, 100.0]))
+    torch.testing.assert_close(s, torch.tensor([0.0, 0.5, 1.0]))
+
+
+def test_s_is_defined_when_the_variance_range_is_empty():
+    vr = VarianceRange(momentum=0.9)
+    vr.update(torch.tensor([2.0, 2.0]))
+    s = vr.normalise(torch.tensor([2.0, 2.0, 3.0]))
+    assert torch.isfinite(s).all()
+    torch.testing.assert_close(s, torch.tensor([0.0, 0.0, 1.0]))
+
+
+def test_eq10_matches_hand_computation():
+    agent = vsac("algorithm.lam=0.2", "algorithm.n_critics=3")
+    y = agent.curious_target(REWARDS, NEXT_Q, NEXT_LOG_PROB, S)
+    # y = (1-λ) r + γ (min Q̄ - α log π) + λ S, λ = 0.2
+    expected = torch.tensor(
+        [
+            0.8 * -1.0 + 0.95 * (-3.0 - 0.5 * 0.5) + 0.2 * 0.2,
+            0.8 * 0.0 + 0.95 * (-2.0 + 0.5 * 1.0) + 0.0,
+            0.8 * -1.0 + 0.95 * (0.0 - 0.5 * 2.0) + 0.2 * 1.0,
+        ]
+    )
+    torch.testing.assert_close(y, expected)
+
+
+def test_eq11_matches_hand_computation():
+    agent = vsac("algorithm.lam=0.2", "algorithm.n_critics=3", "algorithm.target=eq11")
+    y = agent.curious_target(REWARDS, NEXT_Q, NEXT_LOG_PROB, S)
+    # y = r + γ min Q̄ + (1-λ) γ α H + λ S, H = -log π
+    expected = torch.tensor(
+        [
+            -1.0 + 0.95 * -3.0 + 0.8 * 0.95 * 0.5 * -0.5 + 0.2 * 0.2,
+            0.0 + 0.95 * -2.0 + 0.8 * 0.95 * 0.5 * 1.0 + 0.0,
+            -1.0 + 0.95 * 0.0 + 0.8 * 0.95 * 0.5 * -2.0 + 0.2 * 1.0,
+        ]
+    )
+    torch.testing.assert_close(y, expected)
+
+
+def test_lambda_one_removes_the_reward_from_eq10():
+    agent = vsac("algorithm.lam=1.0", "algorithm.n_critics=3")
+    with_reward = agent.curious_target(REWARDS, NEXT_Q, NEXT_LOG_PROB, S)
+    without = agent.curious_target(torch.zeros(3), NEXT_Q, NEXT_LOG_PROB, S)
+    torch.testing.assert_close(with_reward, without)
+
+
+def test_lambda_zero_eq10_is_the_sac_target():
+    agent = vsac("algorithm.lam=0.0", "algorithm.n_critics=3")
+    torch.testing.assert_close(
+        agent.curious_target(REWARDS, NEXT_Q, NEXT_LOG_PROB, S), agent.soft_target(REWARDS, NEXT_Q, NEXT_LOG_PROB)
+    )
+
+
+@pytest.mark.parametrize("target", ["eq10", "eq11"])
+def test_curiosity_is_in_unit_interval_for_every_sample(tiny, target):
+    agent = make_agent("algorithm=variance_sac", *tiny, f"algorithm.target={target}")
+    agent._store(agent.collect_episode())
+    for _ in range(20):
+        batch = agent.sample_batch()
+        next_q, _ = agent.next_action_values(batch.next_inputs)
+        s = agent.variance_range.normalise(next_q.var(0, correction=0))
+        assert ((s >= 0) & (s <= 1)).all()
+        metrics = agent.train(batch)
+        assert 0.0 <= float(metrics["curiosity_S"]) <= 1.0
+        assert float(metrics["var_min"]) <= float(metrics["var_max"])
+
+
+def test_lambda_zero_reproduces_sac_metrics_exactly(tiny):
+    shared = (*tiny, "algorithm.n_critics=4", "seed=7")
+    sac = learn_quietly(make_agent("algorithm=sac", *shared))
+    curious = learn_quietly(make_agent("algorithm=variance_sac", "algorithm.lam=0.0", "algorithm.target=eq10", *shared))
+    for a, b in zip(sac, curious, strict=True):
+        for key, value in a.items():
+            if not key.startswith("time/steps_per_s"):
+                assert b[key] == value, key
+        assert {"train/q_variance", "train/curiosity_S", "train/var_min", "train/var_max"} <= b.keys()

@@ -1,0 +1,77 @@
+"""Shared helpers: compose the real Hydra config, build agents, run the CLI in a subprocess."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
+
+from ideas.config import RunSpec, load_spec
+from ideas.framework import Framework
+from ideas.progress import Progress
+from ideas.runner import build_agent
+from ideas.tracking import NullTracker
+
+ROOT = Path(__file__).resolve().parent.parent
+TRAIN = ROOT / "experiment" / "train.py"
+TINY = (
+    "n_epochs=2",
+    "epoch_steps=50",
+    "eval_episodes=1",
+    "algorithm.hidden=[32,32]",
+    "algorithm.batch_size=16",
+    "algorithm.updates_per_step=0.2",
+)
+
+
+def compose_spec(*overrides: str) -> RunSpec:
+    """Validate the project's config with ``overrides`` exactly as the CLI does."""
+    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):
+        cfg = compose("config", overrides=list(overrides))
+    return load_spec(OmegaConf.to_container(cfg, resolve=True))
+
+
+def make_agent(*overrides: str) -> Framework:
+    """A plugin instance for the composed config."""
+    return build_agent(compose_spec(*overrides))
+
+
+def learn_quietly(agent: Framework) -> list[dict[str, float]]:
+    """Run ``agent.learn`` without tracking or a progress bar."""
+    return agent.learn(NullTracker(), Progress(0, agent.run.n_epochs, enabled=False))
+
+
+def run_train(tmp_path: Path, *args: str, timeout: float = 300, cwd: Path | None = None) -> subprocess.CompletedProcess:
+    """Run ``experiment/train.py`` with a temporary MLflow store and output directory."""
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    cmd = [
+        sys.executable,
+        str(TRAIN),
+        f"mlflow.tracking_uri={tracking_uri(tmp_path)}",
+        f"hydra.run.dir={tmp_path / 'out'}",
+        *args,
+    ]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, cwd=cwd or tmp_path, env=env)
+
+
+def tracking_uri(tmp_path: Path) -> str:
+    """The SQLite MLflow store of a test."""
+    return f"sqlite:///{tmp_path / 'mlflow.db'}"
+
+
+def experiment_id(tmp_path: Path, name: str = "ideas") -> str:
+    """The id of MLflow experiment ``name`` in a test's store."""
+    from mlflow.tracking import MlflowClient
+
+    return MlflowClient(tracking_uri(tmp_path)).get_experiment_by_name(name).experiment_id
+
+
+@pytest.fixture
+def tiny() -> tuple[str, ...]:
+    """Overrides for a run of a few seconds."""
+    return TINY

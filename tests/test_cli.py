@@ -1,0 +1,71 @@
+"""The command line: bad input fails fast with one line; a run is recorded in MLflow and read back."""
+
+import pytest
+from mlflow.tracking import MlflowClient
+
+from tests.conftest import experiment_id, run_train, tracking_uri
+
+
+@pytest.mark.parametrize(
+    ("override", "expected"),
+    [
+        ("algorithm=nope", "error: unknown algorithm 'nope'; available: sac, variance_sac"),
+        ("env=Nowhere", "error: unknown env 'Nowhere'; available: FetchReach"),
+        ("nokey=1", "error: Could not override 'nokey'."),
+        ("seed=abc", "error: seed=abc has the wrong type: expected an integer"),
+        ("n_epochs=0", "error: n_epochs=0 is out of range"),
+        ("eval_episodes=0", "error: eval_episodes=0 is out of range"),
+        ("algorithm.gamma=1.0", "error: algorithm.gamma=1.0 is out of range: expected a float in (0, 1)"),
+        ("algorithm.gamma=0", "error: algorithm.gamma=0.0 is out of range"),
+        ("algorithm.batch_size=0", "error: algorithm.batch_size=0 is out of range"),
+        ("algorithm.n_critics=abc", "error: algorithm.n_critics=abc has the wrong type"),
+        ("epoch_steps=75", "error: epoch_steps=75 must be a multiple of the episode length"),
+        ("algorithm.buffer_size=100", "error: algorithm.batch_size=256 exceeds algorithm.buffer_size=100"),
+    ],
+)
+def test_bad_input_exits_with_one_line_and_no_run(tmp_path, override, expected):
+    result = run_train(tmp_path, override, timeout=60)
+    assert result.returncode != 0
+    lines = [line for line in result.stderr.strip().splitlines() if line.startswith("error:")]
+    assert len(lines) == 1 and lines[0].startswith(expected), result.stderr
+    assert not (tmp_path / "mlflow.db").exists()
+
+
+def test_help_lists_the_config_groups(tmp_path):
+    result = run_train(tmp_path, "--help", timeout=60)
+    assert result.returncode == 0
+    assert "algorithm: sac, variance_sac" in result.stdout
+    assert "env: FetchReach" in result.stdout
+
+
+def test_mlflow_round_trip(tmp_path, tiny):
+    result = run_train(tmp_path, *tiny, "algorithm.n_critics=3", "seed=5")
+    assert result.returncode == 0, result.stderr
+    client = MlflowClient(tracking_uri(tmp_path))
+    (run,) = client.search_runs(experiment_ids=[experiment_id(tmp_path)])
+    assert run.info.status == "FINISHED"
+    params = run.data.params
+    assert params["algorithm.n_critics"] == "3"
+    assert params["algorithm.name"] == "sac"
+    assert params["env.name"] == "FetchReach"
+    assert params["seed"] == "5"
+    assert params["mlflow.experiment"] == "ideas"
+    assert params["algorithm.hidden"] == "[32,32]"
+    assert params["mpi.world_size"] == "1"
+    for key in (
+        "test/success_rate",
+        "test/mean_reward",
+        "train/critic_loss",
+        "train/actor_loss",
+        "train/alpha",
+        "train/q_mean",
+        "time/env_steps",
+        "time/steps_per_s",
+    ):
+        history = client.get_metric_history(run.info.run_id, key)
+        assert [m.step for m in history] == [50, 100], key
+    assert [m.value for m in client.get_metric_history(run.info.run_id, "time/env_steps")] == [50.0, 100.0]
+    artifacts = {a.path for a in client.list_artifacts(run.info.run_id)}
+    assert {"config.yaml", "policy.pt", "learning_curve.png"} <= artifacts
+    assert len(run.data.tags["git_commit"]) in (40, len("unknown"))
+    assert "seed=5" in run.data.tags["command"]

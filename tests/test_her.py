@@ -1,0 +1,101 @@
+"""HER: future indices stay inside the episode, relabel fraction k/(k+1), rewards recomputed like the env's."""
+
+import numpy as np
+import pytest
+
+from ideas.envs.registry import make_env
+from ideas.her import Episode, HerReplayBuffer
+from tests.conftest import compose_spec
+
+T = 10
+
+
+def reward_fn(achieved: np.ndarray, desired: np.ndarray) -> np.ndarray:
+    return -(np.linalg.norm(achieved - desired, axis=-1) > 0.05).astype(np.float32)
+
+
+def episode_with_step_ids(episode_id: int) -> Episode:
+    """Achieved goal at step t is (episode_id, t, 0); the desired goal is far from all of them."""
+    steps = np.arange(T + 1, dtype=np.float32)
+    achieved = np.stack([np.full(T + 1, episode_id), steps, np.zeros(T + 1)], axis=1).astype(np.float32)
+    return Episode(
+        observations=np.repeat(steps[:, None], 2, axis=1),
+        achieved_goals=achieved,
+        desired_goals=np.full((T, 3), 100.0, np.float32),
+        actions=np.zeros((T, 1), np.float32),
+    )
+
+
+def make_buffer(k: int, capacity: int = 100 * T) -> HerReplayBuffer:
+    return HerReplayBuffer(capacity, T, 2, 3, 1, k, reward_fn, np.random.default_rng(0))
+
+
+def test_relabelled_goals_come_from_the_future_of_the_same_episode():
+    buffer = make_buffer(k=4)
+    for i in range(5):
+        buffer.store(episode_with_step_ids(i))
+    batch = buffer.sample(20_000)
+    t = batch.observations[:, 0]
+    assert np.all(batch.next_observations[:, 0] == t + 1)
+    relabelled = batch.goals[:, 0] != 100.0
+    goal_t = batch.goals[relabelled, 1]
+    assert np.all(goal_t >= t[relabelled] + 1)
+    assert np.all(goal_t <= T)
+    assert relabelled.mean() == pytest.approx(4 / 5, abs=0.01)
+    assert goal_t.max() == T
+
+
+def test_goal_episode_matches_transition_episode():
+    buffer = make_buffer(k=1)
+    for i in range(3):
+        ep = episode_with_step_ids(i)
+        ep.observations[:, 1] = i
+        buffer.store(ep)
+    batch = buffer.sample(5000)
+    relabelled = batch.goals[:, 0] != 100.0
+    assert np.all(batch.goals[relabelled, 0] == batch.observations[relabelled, 1])
+    assert relabelled.mean() == pytest.approx(0.5, abs=0.03)
+
+
+def test_no_relabelling_with_k_zero_and_ring_overwrites_oldest():
+    buffer = make_buffer(k=0, capacity=2 * T)
+    for i in range(3):
+        buffer.store(episode_with_step_ids(i))
+    batch = buffer.sample(1000)
+    assert np.all(batch.goals == 100.0)
+    assert np.all(batch.rewards == -1.0)
+    assert buffer.n_episodes == 2
+    assert set(np.unique(buffer.achieved_goals[:, 0, 0])) == {1.0, 2.0}
+
+
+def test_rewards_equal_the_envs_own_compute_reward():
+    spec = compose_spec()
+    env = make_env(spec.env_name, spec.env_params)
+    rng = np.random.default_rng(1)
+    compute = env.unwrapped.compute_reward
+    buffer = HerReplayBuffer(1000, 50, 10, 3, 4, 4, lambda a, d: compute(a, d, None), rng)
+    obs, _ = env.reset(seed=3)
+    o, ag, dg, acts, rewards = [obs["observation"]], [obs["achieved_goal"]], [], [], []
+    for _ in range(50):
+        action = env.action_space.sample()
+        dg.append(obs["desired_goal"])
+        obs, reward, _, _, _ = env.step(action)
+        o.append(obs["observation"])
+        ag.append(obs["achieved_goal"])
+        acts.append(action)
+        rewards.append(reward)
+    buffer.store(Episode(*(np.asarray(x, np.float32) for x in (o, ag, dg, acts))))
+    batch = buffer.sample(500)
+    single = [compute(a, g, None) for a, g in zip(batch.next_observations[:, :3], batch.goals, strict=True)]
+    np.testing.assert_array_equal(batch.rewards, np.asarray(single, np.float32))
+    assert (batch.rewards == 0).any() and (batch.rewards == -1).any()
+    # Unrelabelled transitions reproduce the rewards the env returned while stepping.
+    plain = HerReplayBuffer(1000, 50, 10, 3, 4, 0, lambda a, d: compute(a, d, None), np.random.default_rng(2))
+    plain.store(buffer_episode(buffer))
+    t_batch = plain.sample(200)
+    steps = np.array([int(np.argmin(np.abs(np.asarray(o)[:-1] - x).sum(1))) for x in t_batch.observations])
+    np.testing.assert_array_equal(t_batch.rewards, np.asarray(rewards, np.float32)[steps])
+
+
+def buffer_episode(buffer: HerReplayBuffer) -> Episode:
+    return Episode(buffer.observations[0], buffer.achieved_goals[0], buffer.desired_goals[0], buffer.actions[0])
