@@ -25,6 +25,7 @@ def main(cfg: DictConfig) -> None:
 if __name__ == "__main__":
     problem = composition_error(sys.argv[1:], CONFIG_DIR)
     if problem:
-        sys.exit(f"error: {problem}")
+        print(f"error: {problem}", file=sys.stderr)
+        sys.exit(EXIT_BAD_INPUT)
     sys.argv += mpi_overrides(sys.argv[1:])
     main()
