@@ -8,6 +8,7 @@ MPI synchronisation, MLflow) happens here, so a plugin never touches it.
 from __future__ import annotations
 
 import abc
+import hashlib
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
@@ -232,6 +233,13 @@ class Framework(abc.ABC):
         """Map a policy action in [-1, 1] to the env's action box."""
         space = self.env.action_space
         return np.clip(space.low + (action + 1.0) * 0.5 * (space.high - space.low), space.low, space.high)
+
+    def parameter_digest(self) -> str:
+        """SHA-256 of every trained tensor's bytes: equal on all workers when they are in sync."""
+        digest = hashlib.sha256()
+        for tensor in self._all_tensors():
+            digest.update(tensor.detach().cpu().contiguous().numpy().tobytes())
+        return digest.hexdigest()
 
     def _all_tensors(self) -> Iterable[torch.Tensor]:
         for module in self.modules().values():

@@ -55,6 +55,15 @@ def broadcast(obj: Any) -> Any:
     return obj if comm is None or comm.Get_size() == 1 else comm.bcast(obj, root=0)
 
 
+def gather(obj: Any) -> list[Any]:
+    """Every rank's picklable ``obj``, in rank order, on rank 0 (an empty list elsewhere)."""
+    comm = _comm()
+    if comm is None or comm.Get_size() == 1:
+        return [obj]
+    gathered = comm.gather(obj, root=0)
+    return gathered if gathered is not None else []
+
+
 def allreduce_sum(x: np.ndarray) -> np.ndarray:
     """Element-wise sum of ``x`` over all workers."""
     return _allreduce(x, "SUM")

@@ -55,6 +55,7 @@ def execute(spec: RunSpec, config_yaml: str, output_dir: Path) -> int:
             history = agent.learn(tracker, progress)
         finally:
             progress.close()
+        check_workers_in_sync(agent, tracker)
         if mpi.is_root():
             write_artifacts(agent, spec, history, config_yaml, output_dir, tracker)
         status = "FINISHED"
@@ -71,6 +72,16 @@ def execute(spec: RunSpec, config_yaml: str, output_dir: Path) -> int:
         raise
     finally:
         tracker.end(status)
+
+
+def check_workers_in_sync(agent: Framework, tracker: Tracker) -> None:
+    """Compare every worker's parameter digest; record them as a tag, and fail if any worker diverged."""
+    digests = mpi.gather(agent.parameter_digest())
+    if not mpi.is_root():
+        return
+    tracker.set_tag("mpi.parameter_digests", ",".join(d[:16] for d in digests))
+    if len(set(digests)) != 1:
+        raise RuntimeError(f"MPI workers hold different parameters at the end of training: {digests}")
 
 
 def write_artifacts(

@@ -21,6 +21,9 @@ class Tracker(Protocol):
     def log_artifact(self, path: Path) -> None:
         """Attach a file to the run."""
 
+    def set_tag(self, key: str, value: str) -> None:
+        """Set a tag on the run."""
+
     def end(self, status: str) -> None:
         """Close the run as FINISHED, FAILED or KILLED."""
 
@@ -35,6 +38,9 @@ class NullTracker:
 
     def log_artifact(self, path: Path) -> None:
         """Ignore artifacts."""
+
+    def set_tag(self, key: str, value: str) -> None:
+        """Ignore tags."""
 
     def end(self, status: str) -> None:
         """Nothing to close."""
@@ -63,6 +69,10 @@ class MlflowTracker:
     def log_artifact(self, path: Path) -> None:
         """Upload one file."""
         self._mlflow.log_artifact(str(path))
+
+    def set_tag(self, key: str, value: str) -> None:
+        """Set a tag on the run."""
+        self._mlflow.set_tag(key, value)
 
     def end(self, status: str) -> None:
         """Close the run with ``status``."""

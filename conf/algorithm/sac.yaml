@@ -1,5 +1,6 @@
 # Soft Actor-Critic + HER (ideas/algorithms/sac.py declares types, ranges and help).
 name: sac
+plugin: null          # or module:Class of a plugin outside ideas/algorithms
 n_critics: 2
 gamma: 0.95
 tau: 0.05

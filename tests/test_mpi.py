@@ -1,0 +1,58 @@
+"""MPI workers, under the installed mpich wheel's mpiexec: one run, identical parameters, averaged gradients,
+and a failing rank that stops the job."""
+
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from mlflow.tracking import MlflowClient
+
+from tests.conftest import ROOT, TINY, TRAIN, experiment_id, tracking_uri
+
+pytestmark = pytest.mark.mpi
+MPIEXEC = shutil.which("mpiexec") or str(Path(sys.executable).parent / "mpiexec")
+
+
+def mpiexec(tmp_path: Path, n: int, *args: str, timeout: float = 300) -> subprocess.CompletedProcess:
+    env = dict(os.environ, PYTHONPATH=str(ROOT), PYTHONUNBUFFERED="1")
+    cmd = [MPIEXEC, "-n", str(n), sys.executable, *args]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, cwd=tmp_path, env=env)
+
+
+def train_args(tmp_path: Path, *overrides: str) -> list[str]:
+    return [str(TRAIN), f"mlflow.tracking_uri={tracking_uri(tmp_path)}", *TINY, *overrides]
+
+
+def test_two_workers_make_one_run_with_identical_parameters(tmp_path):
+    result = mpiexec(tmp_path, 2, *train_args(tmp_path, "algorithm=variance_sac"))
+    assert result.returncode == 0, result.stderr[-3000:]
+    (run,) = MlflowClient(tracking_uri(tmp_path)).search_runs(experiment_ids=[experiment_id(tmp_path)])
+    assert run.info.status == "FINISHED"
+    assert run.data.params["mpi.world_size"] == "2"
+    digests = run.data.tags["mpi.parameter_digests"].split(",")
+    assert len(digests) == 2 and digests[0] == digests[1]
+    history = MlflowClient(tracking_uri(tmp_path)).get_metric_history(run.info.run_id, "time/env_steps")
+    assert [m.value for m in history] == [100.0, 200.0]  # both workers' steps are counted
+    output_dirs = list((tmp_path / "outputs").glob("*/*"))
+    assert len(output_dirs) == 1, output_dirs
+
+
+def test_gradient_average_is_the_mean_of_the_ranks_gradients(tmp_path):
+    result = mpiexec(tmp_path, 2, str(ROOT / "tests" / "mpi_programs" / "average_gradients.py"), timeout=60)
+    assert result.returncode == 0, result.stderr
+    assert "rank 0/2 ok" in result.stdout and "rank 1/2 ok" in result.stdout
+
+
+def test_a_failing_rank_stops_the_job_and_fails_the_run(tmp_path):
+    start = time.monotonic()
+    plugin = "algorithm.plugin=tests.mpi_programs.failing_plugin:FailOnRankOne"
+    result = mpiexec(tmp_path, 2, *train_args(tmp_path, plugin, "n_epochs=50"), timeout=120)
+    assert result.returncode != 0
+    assert time.monotonic() - start < 30
+    assert "injected failure on rank 1" in result.stderr
+    (run,) = MlflowClient(tracking_uri(tmp_path)).search_runs(experiment_ids=[experiment_id(tmp_path)])
+    assert run.info.status == "FAILED"
