@@ -61,6 +61,16 @@ class Batch(NamedTuple):
 EnvFactory = Callable[[], gym.Env]
 
 
+def uses_bf16(precision: str, device: torch.device) -> bool:
+    """Whether updates run under bf16 autocast: asked for, or ``auto`` on a GPU or a CPU with native bf16."""
+    if precision != "auto":
+        return precision == "bf16"
+    if device.type == "cuda":
+        return torch.cuda.is_bf16_supported()
+    native = getattr(torch.cpu, "_is_avx512_bf16_supported", None)
+    return bool(native and native())
+
+
 class Framework(abc.ABC):
     """Base class of every algorithm plugin.
 
@@ -75,6 +85,7 @@ class Framework(abc.ABC):
         self.hp = hp
         self.run = run
         self.device = torch.device(run.device)
+        self.bf16 = uses_bf16(run.precision, self.device)
         self.rank = mpi.rank()
         self.world_size = mpi.world_size()
         torch.manual_seed(run.seed)
@@ -146,8 +157,10 @@ class Framework(abc.ABC):
             for _ in range(episodes_per_epoch):
                 self._store(self.collect_episode())
                 for _ in range(updates_per_episode):
-                    for key, value in self.train(self.sample_batch()).items():
-                        sums[key] = sums.get(key, 0.0) + value.detach()
+                    with torch.autocast(self.device.type, dtype=torch.bfloat16, enabled=self.bf16):
+                        metrics = self.train(self.sample_batch())
+                    for key, value in metrics.items():
+                        sums[key] = sums.get(key, 0.0) + value.detach().float()
                 progress.advance(self.horizon * self.world_size)
             self.epoch += 1
             metrics = {f"train/{k}": float(v) / (episodes_per_epoch * updates_per_episode) for k, v in sums.items()}

@@ -24,6 +24,12 @@ def mlp(sizes: Sequence[int]) -> nn.Sequential:
     return nn.Sequential(*layers)
 
 
+def fp32_layer(layer: nn.Module, x: torch.Tensor) -> torch.Tensor:
+    """Apply ``layer`` in float32 even under autocast: output layers keep full precision for Q and log π."""
+    with torch.autocast(x.device.type, enabled=False):
+        return layer(x.float())
+
+
 class SquashedGaussianActor(nn.Module):
     """π(a|s) = tanh(μ(s) + σ(s)·ε), ε ~ N(0, I), sampled with the reparameterisation trick."""
 
@@ -43,7 +49,7 @@ class SquashedGaussianActor(nn.Module):
         Returns:
             actions (B, act_dim) in [-1, 1] and log π(a|s) (B,) of the squashed distribution.
         """
-        mean, log_std = self.head(self.trunk(inputs)).chunk(2, dim=-1)
+        mean, log_std = fp32_layer(self.head, self.trunk(inputs)).chunk(2, dim=-1)
         log_std = log_std.clamp(LOG_STD_MIN, LOG_STD_MAX)
         noise = torch.zeros_like(mean) if deterministic else torch.randn_like(mean)
         pre_tanh = mean + log_std.exp() * noise
@@ -91,8 +97,6 @@ class CriticEnsemble(nn.Module):
             (N, B) Q-values, row i from critic i.
         """
         x = torch.cat([inputs, actions], dim=-1)
-        for i, layer in enumerate(self.layers):
-            x = layer(x)
-            if i < len(self.layers) - 1:
-                x = F.relu(x)
-        return x.squeeze(-1)
+        for layer in self.layers[:-1]:
+            x = F.relu(layer(x))
+        return fp32_layer(self.layers[-1], x).squeeze(-1)

@@ -35,5 +35,10 @@ class RunSettings:
     eval_episodes: int = hyper(10, "deterministic test episodes per epoch per worker", low=1)
     torch_threads: int = hyper(1, "torch threads per process (more collapse throughput on small machines)", low=1)
     device: str = hyper("cpu", "torch device", choices=("cpu", "cuda"))
+    precision: str = hyper(
+        "auto",
+        "update matmuls: fp32, or bf16 under torch.autocast with fp32 weights (auto: bf16 where the CPU has native bf16)",
+        choices=("auto", "fp32", "bf16"),
+    )
     mlflow: MlflowSettings = field(default_factory=MlflowSettings)
     early_stop: EarlyStopSettings = field(default_factory=EarlyStopSettings)

@@ -67,5 +67,6 @@ def test_mlflow_round_trip(tmp_path, tiny):
     assert [m.value for m in client.get_metric_history(run.info.run_id, "time/env_steps")] == [50.0, 100.0]
     artifacts = {a.path for a in client.list_artifacts(run.info.run_id)}
     assert {"config.yaml", "policy.pt", "learning_curve.png"} <= artifacts
+    assert (tmp_path / "out" / "learning_curve.png").stat().st_size > 1000
     assert len(run.data.tags["git_commit"]) in (40, len("unknown"))
     assert "seed=5" in run.data.tags["command"]

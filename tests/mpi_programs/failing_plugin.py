@@ -1,4 +1,4 @@
-"""A SAC plugin whose rank 1 raises after a few updates: the MPI fault-handling test's failure."""
+"""SAC plugins that raise after a few updates on one rank: the fault-handling tests' failures."""
 
 import torch
 
@@ -7,12 +7,19 @@ from ideas.framework import Batch
 
 
 class FailOnRankOne(SAC):
-    """SAC that raises on rank 1 at its fifth update."""
+    """SAC that raises on rank ``failing_rank`` at its fifth update."""
 
+    failing_rank = 1
     updates = 0
 
     def train(self, batch: Batch) -> dict[str, torch.Tensor]:
         self.updates += 1
-        if self.rank == 1 and self.updates == 5:
-            raise RuntimeError("injected failure on rank 1")
+        if self.rank == self.failing_rank and self.updates == 5:
+            raise RuntimeError(f"injected failure on rank {self.rank}")
         return super().train(batch)
+
+
+class FailOnRankZero(FailOnRankOne):
+    """The same failure in a single-worker run."""
+
+    failing_rank = 0
