@@ -37,7 +37,7 @@ class RunSettings:
     device: str = hyper("cpu", "torch device", choices=("cpu", "cuda"))
     precision: str = hyper(
         "auto",
-        "update matmuls: fp32, or bf16 under torch.autocast with fp32 weights (auto: bf16 where the CPU has native bf16)",
+        "update matmuls: fp32, or bf16 under autocast with fp32 weights (auto: bf16 where the CPU has it natively)",
         choices=("auto", "fp32", "bf16"),
     )
     mlflow: MlflowSettings = field(default_factory=MlflowSettings)
