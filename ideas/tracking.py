@@ -5,7 +5,9 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import fcntl
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -54,8 +56,9 @@ class MlflowTracker:
 
         self._mlflow = mlflow
         mlflow.set_tracking_uri(tracking_uri)
-        mlflow.set_experiment(experiment)
-        self.run_id = mlflow.start_run(tags=dict(tags)).info.run_id
+        with store_lock(tracking_uri):
+            mlflow.set_experiment(experiment)
+            self.run_id = mlflow.start_run(tags=dict(tags)).info.run_id
         try:
             mlflow.log_params({k: _param_text(v) for k, v in params.items()})
         except BaseException:
@@ -78,6 +81,22 @@ class MlflowTracker:
         """Close the run with ``status``."""
         if self._mlflow.active_run() is not None:
             self._mlflow.end_run(status=status)
+
+
+@contextmanager
+def store_lock(tracking_uri: str) -> Iterator[None]:
+    """Serialise the creation of an SQLite store: parallel runs on a new ``mlflow.db`` race its migrations."""
+    if not tracking_uri.startswith("sqlite:///"):
+        yield
+        return
+    db = Path(tracking_uri.removeprefix("sqlite:///"))
+    db.parent.mkdir(parents=True, exist_ok=True)
+    with open(db.with_name(db.name + ".lock"), "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)
 
 
 def mark_run_failed(tracking_uri: str, run_id: str) -> None:

@@ -48,8 +48,9 @@ def test_a_failing_run_is_marked_failed(tmp_path):
 
 
 def test_ctrl_c_ends_the_run_killed_with_exit_code_130(tmp_path):
-    cmd = [sys.executable, str(TRAIN), *TINY, "n_epochs=100", f"mlflow.tracking_uri={tracking_uri(tmp_path)}"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=tmp_path)
+    cmd = [sys.executable, str(TRAIN), *TINY, "n_epochs=1000", f"mlflow.tracking_uri={tracking_uri(tmp_path)}"]
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=tmp_path, env=env)
     for line in iter(proc.stdout.readline, ""):
         if "epoch 1:" in line:
             break
@@ -58,4 +59,3 @@ def test_ctrl_c_ends_the_run_killed_with_exit_code_130(tmp_path):
     assert proc.wait(timeout=60) == 130
     (run,) = MlflowClient(tracking_uri(tmp_path)).search_runs(experiment_ids=[experiment_id(tmp_path)])
     assert run.info.status == "KILLED"
-

@@ -1,0 +1,38 @@
+"""Report a study from MLflow: ``python experiments/report.py curious_sac [--out experiments/results]``.
+
+Writes, per environment, a learning-curve figure (test success vs env steps, mean with a 95% bootstrap band
+per configuration) and a table of final success and env steps to the threshold (interquartile mean with
+95% bootstrap intervals across seeds), and logs them to MLflow as the artifacts of a report run.
+"""
+
+import argparse
+import sys
+from pathlib import Path
+
+from ideas.hyperparameters import ConfigError
+from ideas.study.declaration import load_study, resolve_study_path
+from ideas.study.report import write_report
+
+HERE = Path(__file__).resolve().parent
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("study", help="name of a file in experiments/ (without .yaml) or a path")
+    parser.add_argument("--tracking-uri", default="sqlite:///mlflow.db", help="MLflow store")
+    parser.add_argument("--out", type=Path, help="report folder (default: experiments/results/<study>)")
+    parser.add_argument("--no-mlflow", action="store_true", help="do not log the report to MLflow")
+    args = parser.parse_args()
+    try:
+        study = load_study(resolve_study_path(args.study, HERE))
+    except ConfigError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    out = args.out or HERE / "results" / study.name
+    tables = write_report(study, args.tracking_uri, out, log_to_mlflow=not args.no_mlflow)
+    print(f"report written to {tables.parent}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

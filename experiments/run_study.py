@@ -1,0 +1,47 @@
+"""Run (or continue) a study: ``python experiments/run_study.py curious_sac [--env FetchReach] [--parallel 2]``.
+
+Each (environment, configuration) pair is one Hydra multirun of ``experiment/train.py`` over the seeds
+that have no FINISHED run yet in the MLflow experiment named after the study, so an interrupted study
+continues where it stopped.
+"""
+
+import argparse
+import sys
+from pathlib import Path
+
+from ideas.hyperparameters import ConfigError
+from ideas.study.declaration import load_study, resolve_study_path
+from ideas.study.launch import multirun_command, plan, run
+
+HERE = Path(__file__).resolve().parent
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("study", help="name of a file in experiments/ (without .yaml) or a path")
+    parser.add_argument("--env", action="append", help="environment(s) of the study to run (default: all)")
+    parser.add_argument("--parallel", type=int, default=2, help="multiruns at a time (default 2, one per core)")
+    parser.add_argument("--tracking-uri", default="sqlite:///mlflow.db", help="MLflow store")
+    parser.add_argument("--logs", type=Path, default=Path("multirun/logs"), help="folder of the multirun logs")
+    parser.add_argument("--dry-run", action="store_true", help="print the commands instead of running them")
+    args = parser.parse_args()
+    try:
+        study = load_study(resolve_study_path(args.study, HERE))
+        envs = args.env or list(study.environments)
+        unknown = [e for e in envs if e not in study.environments]
+        if unknown:
+            known = ", ".join(study.environments)
+            raise ConfigError(f"--env {unknown[0]} is not in the study; its environments: {known}")
+    except ConfigError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    if args.dry_run:
+        for env, config, seeds in plan(study, envs, args.tracking_uri):
+            print(" ".join(multirun_command(study, env, config, seeds, args.tracking_uri)))
+        return 0
+    failures = run(study, envs, args.tracking_uri, args.parallel, args.logs)
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,112 @@
+"""A study declaration (``experiments/<study>.yaml``) and the training runs it asks for."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from ideas.hyperparameters import ConfigError
+
+
+@dataclass(frozen=True)
+class Environment:
+    """One environment of a study: its overrides and its budget."""
+
+    name: str
+    overrides: dict[str, Any]
+
+
+@dataclass(frozen=True)
+class Study:
+    """Configurations × environments × seeds, each run an ordinary ``experiment/train.py`` run.
+
+    Attributes:
+        name: also the MLflow experiment of every run.
+        seeds: the seeds every configuration runs with.
+        threshold: the success rate whose first crossing the report measures.
+        common: overrides of every run (e.g. ``eval_episodes``).
+        environments: environment name -> overrides, budget included (``n_epochs``, ``epoch_steps``).
+        configurations: configuration label -> overrides (``algorithm``, ``algorithm.lam``, ...).
+    """
+
+    name: str
+    seeds: tuple[int, ...]
+    threshold: float
+    common: dict[str, Any]
+    environments: dict[str, Environment]
+    configurations: dict[str, dict[str, Any]]
+
+    def overrides(self, env: str, config: str) -> dict[str, Any]:
+        """All overrides of the runs of ``config`` on ``env``, except the seed."""
+        return (
+            {"mlflow.experiment": self.name}
+            | self.common
+            | self.environments[env].overrides
+            | self.configurations[config]
+        )
+
+
+def load_study(path: Path) -> Study:
+    """Read and check a study declaration.
+
+    Raises:
+        ConfigError: a missing file or section, or a malformed entry.
+    """
+    if not path.is_file():
+        raise ConfigError(f"no study declaration at {path}; pass the name of a file in experiments/ or a path")
+    raw = yaml.safe_load(path.read_text()) or {}
+    for key in ("name", "seeds", "environments", "configurations"):
+        if key not in raw:
+            raise ConfigError(f"study {path} has no '{key}' section")
+    seeds = raw["seeds"]
+    if not (isinstance(seeds, list) and seeds and all(isinstance(s, int) and s >= 0 for s in seeds)):
+        raise ConfigError(f"study {path}: 'seeds' must be a non-empty list of non-negative integers")
+    envs = {}
+    for name, overrides in raw["environments"].items():
+        overrides = dict(overrides or {})
+        overrides.setdefault("env", name)
+        envs[name] = Environment(name, overrides)
+    configurations = {label: dict(o or {}) for label, o in raw["configurations"].items()}
+    for label, overrides in configurations.items():
+        if "algorithm" not in overrides:
+            raise ConfigError(f"study {path}: configuration '{label}' names no algorithm")
+    return Study(
+        name=str(raw["name"]),
+        seeds=tuple(seeds),
+        threshold=float(raw.get("threshold", 0.9)),
+        common=dict(raw.get("common") or {}),
+        environments=envs,
+        configurations=configurations,
+    )
+
+
+def resolve_study_path(name_or_path: str, folder: Path) -> Path:
+    """``curious_sac`` -> ``<folder>/curious_sac.yaml``; an existing path is used as it is."""
+    path = Path(name_or_path)
+    return path if path.suffix in (".yaml", ".yml") else folder / f"{name_or_path}.yaml"
+
+
+def matches(params: dict[str, str], overrides: dict[str, Any]) -> bool:
+    """Whether an MLflow run's params agree with ``overrides`` (group choices compare with ``<group>.name``)."""
+    for key, value in overrides.items():
+        param_key = f"{key}.name" if key in ("algorithm", "env") else key
+        if param_key not in params or not _same(params[param_key], value):
+            return False
+    return True
+
+
+def _same(param: str, value: Any) -> bool:
+    if isinstance(value, list | tuple):
+        items = [p for p in param.strip("[]").split(",") if p]
+        return len(items) == len(value) and all(_same(p.strip(), v) for p, v in zip(items, value, strict=True))
+    if isinstance(value, bool):
+        return param == str(value)
+    if isinstance(value, int | float):
+        try:
+            return float(param) == float(value)
+        except ValueError:
+            return False
+    return param == str(value)

@@ -1,0 +1,96 @@
+"""Running a study: every (environment, configuration) pair is one Hydra multirun over its unfinished seeds."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from ideas.study.declaration import Study, matches
+
+TRAIN = Path(__file__).resolve().parents[2] / "experiment" / "train.py"
+
+
+def finished_runs(study: Study, tracking_uri: str) -> list[Any]:
+    """The FINISHED training runs of the study's MLflow experiment."""
+    from mlflow.tracking import MlflowClient
+
+    client = MlflowClient(tracking_uri)
+    experiment = client.get_experiment_by_name(study.name)
+    if experiment is None:
+        return []
+    runs = client.search_runs(
+        [experiment.experiment_id], filter_string="attributes.status = 'FINISHED'", max_results=50_000
+    )
+    return [run for run in runs if "seed" in run.data.params]
+
+
+def runs_of(runs: list[Any], study: Study, env: str, config: str) -> dict[int, Any]:
+    """Seed -> run for the finished runs of ``config`` on ``env`` (the latest one if a seed ran twice)."""
+    overrides = study.overrides(env, config)
+    found: dict[int, Any] = {}
+    for run in sorted(runs, key=lambda r: r.info.start_time):
+        params = run.data.params
+        seed = int(params["seed"])
+        if seed in study.seeds and matches(params, overrides):
+            found[seed] = run
+    return found
+
+
+def plan(study: Study, envs: list[str], tracking_uri: str) -> list[tuple[str, str, list[int]]]:
+    """(environment, configuration, seeds still to run) for every pair with unfinished seeds."""
+    runs = finished_runs(study, tracking_uri)
+    todo = []
+    for env in envs:
+        for config in study.configurations:
+            done = runs_of(runs, study, env, config)
+            missing = [s for s in study.seeds if s not in done]
+            if missing:
+                todo.append((env, config, missing))
+    return todo
+
+
+def multirun_command(study: Study, env: str, config: str, seeds: list[int], tracking_uri: str) -> list[str]:
+    """The ``experiment/train.py -m ...`` command line that runs ``seeds`` of ``config`` on ``env``."""
+    overrides = [f"{k}={_text(v)}" for k, v in study.overrides(env, config).items()]
+    return [
+        sys.executable,
+        str(TRAIN),
+        "-m",
+        *overrides,
+        f"mlflow.tracking_uri={tracking_uri}",
+        "seed=" + ",".join(str(s) for s in seeds),
+    ]
+
+
+def run(study: Study, envs: list[str], tracking_uri: str, parallel: int, log_dir: Path) -> int:
+    """Run every unfinished (environment, configuration) multirun, ``parallel`` at a time; returns failures."""
+    queue = plan(study, envs, tracking_uri)
+    log_dir.mkdir(parents=True, exist_ok=True)
+    running: list[tuple[str, subprocess.Popen]] = []
+    failures = 0
+    while queue or running:
+        while queue and len(running) < parallel:
+            env, config, seeds = queue.pop(0)
+            label = f"{env}-{config}"
+            log = open(log_dir / f"{label}.log", "a")  # noqa: SIM115 - closed when the process ends
+            cmd = multirun_command(study, env, config, seeds, tracking_uri)
+            print(f"start {label} seeds {seeds}", flush=True)
+            running.append((label, subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT)))
+        time.sleep(1.0)
+        for label, proc in list(running):
+            if proc.poll() is not None:
+                running.remove((label, proc))
+                failures += proc.returncode != 0
+                print(f"done  {label} (exit {proc.returncode})", flush=True)
+    return failures
+
+
+def _text(value: Any) -> str:
+    if isinstance(value, bool):
+        return str(value).lower()
+    if isinstance(value, list | tuple):
+        return "[" + ",".join(_text(v) for v in value) + "]"
+    return str(value)

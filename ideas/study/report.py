@@ -1,0 +1,164 @@
+"""The report of a study, read back from MLflow: learning curves with bootstrap bands and summary tables."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ideas.study.declaration import Study
+from ideas.study.launch import finished_runs, runs_of
+from ideas.study.statistics import bootstrap_interval, iqm, mean_band, steps_to_threshold
+
+METRIC = "test/success_rate"
+REPORT_TAG = "ideas.study.report"
+
+
+@dataclass
+class ConfigResult:
+    """The finished seeds of one configuration on one environment.
+
+    Attributes:
+        seeds: the seeds found, sorted.
+        steps: (n_points,) env steps of the evaluations (common to all seeds).
+        curves: (n_seeds, n_points) test success rates.
+    """
+
+    label: str
+    seeds: list[int]
+    steps: np.ndarray
+    curves: np.ndarray
+
+    @property
+    def final(self) -> np.ndarray:
+        """(n_seeds,) success rate of the last evaluation."""
+        return self.curves[:, -1]
+
+    def steps_to(self, threshold: float) -> list[float | None]:
+        """Per seed, the env steps at which success first reached ``threshold`` (None: never)."""
+        return [steps_to_threshold(self.steps, c, threshold) for c in self.curves]
+
+
+def collect(study: Study, env: str, tracking_uri: str) -> dict[str, ConfigResult]:
+    """Configuration label -> its finished runs' curves on ``env`` (configurations without runs are left out)."""
+    from mlflow.tracking import MlflowClient
+
+    client = MlflowClient(tracking_uri)
+    runs = finished_runs(study, tracking_uri)
+    results = {}
+    for label in study.configurations:
+        by_seed = runs_of(runs, study, env, label)
+        if not by_seed:
+            continue
+        histories = {s: client.get_metric_history(r.info.run_id, METRIC) for s, r in sorted(by_seed.items())}
+        results[label] = curves_on_common_steps(label, histories)
+    return results
+
+
+def curves_on_common_steps(label: str, histories: dict[int, list[Any]]) -> ConfigResult:
+    """Align per-seed metric histories (MLflow ``Metric`` lists) on the env steps all of them have."""
+    common = sorted(set.intersection(*({m.step for m in h} for h in histories.values())))
+    curves = []
+    for history in histories.values():
+        by_step = {m.step: m.value for m in history}
+        curves.append([by_step[s] for s in common])
+    return ConfigResult(label, sorted(histories), np.array(common, np.float64), np.array(curves, np.float64))
+
+
+def colours(study: Study) -> dict[str, Any]:
+    """One fixed colour per configuration, the same in every figure."""
+    from matplotlib import colormaps
+
+    cmap = colormaps["tab10" if len(study.configurations) <= 10 else "tab20"]
+    return {label: cmap(i) for i, label in enumerate(study.configurations)}
+
+
+def plot_curves(study: Study, env: str, results: dict[str, ConfigResult], path: Path, rng: np.random.Generator) -> Path:
+    """Test success vs env steps: mean over seeds with its 95% bootstrap band, per configuration."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib import pyplot as plt
+
+    palette = colours(study)
+    fig, ax = plt.subplots(figsize=(8, 5), dpi=120)
+    for label, result in results.items():
+        mean, low, high = mean_band(result.curves, rng)
+        ax.plot(result.steps, mean, color=palette[label], label=f"{label} (n={len(result.seeds)})", linewidth=1.8)
+        ax.fill_between(result.steps, low, high, color=palette[label], alpha=0.15, linewidth=0)
+    ax.axhline(study.threshold, color="grey", linestyle=":", linewidth=1)
+    ax.set_xlabel("env steps")
+    ax.set_ylabel("test success rate")
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_title(f"{study.name}: {env} (mean, 95% bootstrap band over seeds)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="lower right", ncol=2)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def summary_table(study: Study, results: dict[str, ConfigResult], rng: np.random.Generator) -> str:
+    """Markdown table: seeds found, final success IQM [95% CI], env steps to the threshold IQM [95% CI]."""
+    t = study.threshold
+    lines = [
+        f"| configuration | seeds | final success, IQM [95% CI] | env steps to {t:g}, IQM [95% CI] "
+        f"| seeds reaching {t:g} |",
+        "|---|---|---|---|---|",
+    ]
+    for label in study.configurations:
+        result = results.get(label)
+        n_found = len(result.seeds) if result else 0
+        seeds = f"{n_found}/{len(study.seeds)}" + ("" if n_found == len(study.seeds) else " ⚠ incomplete")
+        if result is None:
+            lines.append(f"| {label} | {seeds} | – | – | – |")
+            continue
+        final = _iqm_with_interval(result.final, rng, "{:.2f}")
+        reached = [s for s in result.steps_to(t) if s is not None]
+        steps = _iqm_with_interval(np.array(reached), rng, "{:,.0f}") if reached else "never"
+        lines.append(f"| {label} | {seeds} | {final} | {steps} | {len(reached)}/{n_found} |")
+    return "\n".join(lines)
+
+
+def _iqm_with_interval(values: np.ndarray, rng: np.random.Generator, fmt: str) -> str:
+    low, high = bootstrap_interval(values, iqm, rng)
+    return f"{fmt.format(iqm(values))} [{fmt.format(low)}, {fmt.format(high)}]"
+
+
+def write_report(study: Study, tracking_uri: str, out_dir: Path, log_to_mlflow: bool = True) -> Path:
+    """Write ``<env>_learning_curves.png`` per environment and ``tables.md`` to ``out_dir``; log them to MLflow.
+
+    Returns the path of the tables file.
+    """
+    out_dir.mkdir(parents=True, exist_ok=True)
+    rng = np.random.default_rng(0)
+    seeds = ", ".join(map(str, study.seeds))
+    sections = [f"# {study.name}: results\n", f"Seeds asked: {len(study.seeds)} ({seeds}).\n"]
+    figures = []
+    for env in study.environments:
+        results = collect(study, env, tracking_uri)
+        sections.append(f"## {env}\n")
+        if not results:
+            sections.append("No finished runs.\n")
+            continue
+        figure = plot_curves(study, env, results, out_dir / f"{env}_learning_curves.png", rng)
+        figures.append(figure)
+        sections += [f"![{env}]({figure.name})\n", summary_table(study, results, rng) + "\n"]
+    tables = out_dir / "tables.md"
+    tables.write_text("\n".join(sections))
+    if log_to_mlflow:
+        _log_report(study, tracking_uri, [tables, *figures])
+    return tables
+
+
+def _log_report(study: Study, tracking_uri: str, paths: list[Path]) -> None:
+    import mlflow
+
+    mlflow.set_tracking_uri(tracking_uri)
+    mlflow.set_experiment(study.name)
+    with mlflow.start_run(run_name=f"{study.name} report", tags={REPORT_TAG: "true"}):
+        for path in paths:
+            mlflow.log_artifact(str(path))

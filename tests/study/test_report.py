@@ -1,0 +1,100 @@
+"""The study report on synthetic MLflow runs with known curves in a temporary SQLite store."""
+
+from pathlib import Path
+
+import mlflow
+import numpy as np
+import pytest
+import yaml
+
+from ideas.study.declaration import load_study, matches
+from ideas.study.launch import plan
+from ideas.study.report import collect, write_report
+
+STEPS = [100, 200, 300, 400]
+STUDY = {
+    "name": "synthetic",
+    "seeds": [1, 2, 3],
+    "threshold": 0.9,
+    "environments": {"FetchReach": {"n_epochs": 4, "epoch_steps": 100}},
+    "configurations": {
+        "fast": {"algorithm": "sac"},
+        "slow": {"algorithm": "variance_sac", "algorithm.lam": 0.2},
+    },
+}
+CURVES = {
+    ("fast", 1): [0.5, 0.9, 1.0, 1.0],
+    ("fast", 2): [0.6, 1.0, 1.0, 1.0],
+    ("fast", 3): [0.2, 0.5, 0.95, 1.0],
+    ("slow", 1): [0.0, 0.1, 0.2, 0.4],
+    ("slow", 2): [0.0, 0.3, 0.5, 0.95],
+}
+
+
+@pytest.fixture
+def store(tmp_path):
+    study_file = tmp_path / "synthetic.yaml"
+    study_file.write_text(yaml.safe_dump(STUDY))
+    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    mlflow.set_tracking_uri(uri)
+    mlflow.set_experiment("synthetic")
+    params_of = {"fast": {"algorithm.name": "sac"}, "slow": {"algorithm.name": "variance_sac", "algorithm.lam": "0.2"}}
+    for (label, seed), curve in CURVES.items():
+        with mlflow.start_run():
+            common = {"seed": seed, "env.name": "FetchReach", "n_epochs": 4, "epoch_steps": 100}
+            mlflow.log_params(common | {"mlflow.experiment": "synthetic"} | params_of[label])
+            for step, value in zip(STEPS, curve, strict=True):
+                mlflow.log_metric("test/success_rate", value, step=step)
+    with mlflow.start_run():  # a crashed run of a missing seed must not count
+        mlflow.log_params({"seed": 3, "env.name": "FetchReach", "algorithm.name": "variance_sac", "algorithm.lam": 0.2})
+        mlflow.end_run(status="FAILED")
+    return load_study(study_file), uri, tmp_path
+
+
+def test_runs_are_grouped_by_configuration_with_aligned_curves(store):
+    study, uri, _ = store
+    results = collect(study, "FetchReach", uri)
+    assert results["fast"].seeds == [1, 2, 3]
+    assert results["slow"].seeds == [1, 2]
+    np.testing.assert_array_equal(results["fast"].steps, STEPS)
+    np.testing.assert_allclose(results["fast"].final, [1.0, 1.0, 1.0])
+    assert results["fast"].steps_to(0.9) == [200.0, 200.0, 300.0]
+    assert results["slow"].steps_to(0.9) == [None, 400.0]
+
+
+def test_unfinished_seeds_are_planned_again(store):
+    study, uri, _ = store
+    assert plan(study, ["FetchReach"], uri) == [("FetchReach", "slow", [3])]
+
+
+def test_report_flags_missing_seeds_and_writes_figures(store):
+    study, uri, tmp_path = store
+    tables = write_report(study, uri, tmp_path / "report")
+    text = tables.read_text()
+    fast = next(line for line in text.splitlines() if line.startswith("| fast"))
+    slow = next(line for line in text.splitlines() if line.startswith("| slow"))
+    assert "3/3 |" in fast and "⚠" not in fast
+    assert "2/3 ⚠ incomplete" in slow
+    assert "| 233 [200, 300] | 3/3 |" in fast  # n=3: the IQM trims nothing, mean(200, 200, 300)
+    assert "| 1/2 |" in slow
+    figure = tmp_path / "report" / "FetchReach_learning_curves.png"
+    assert figure.stat().st_size > 10_000
+    report_runs = mlflow.search_runs(experiment_names=["synthetic"], filter_string="tags.`ideas.study.report` = 'true'")
+    assert len(report_runs) == 1
+
+
+def test_params_match_overrides_by_value():
+    params = {"algorithm.name": "variance_sac", "algorithm.lam": "0.05", "env.name": "FetchReach", "seed": "2"}
+    assert matches(params, {"algorithm": "variance_sac", "algorithm.lam": 0.05, "env": "FetchReach"})
+    assert not matches(params, {"algorithm": "variance_sac", "algorithm.lam": 0.5})
+    assert not matches(params, {"algorithm.target": "eq10"})
+    assert matches({"algorithm.hidden": "[16,16]"}, {"algorithm.hidden": [16, 16]})
+    assert not matches({"algorithm.hidden": "[16,16]"}, {"algorithm.hidden": [16]})
+
+
+def test_declared_study_of_the_paper_loads():
+    study = load_study(Path(__file__).resolve().parents[2] / "experiments" / "curious_sac.yaml")
+    assert len(study.seeds) >= 5
+    lams = {c.get("algorithm.lam") for c in study.configurations.values()}
+    assert {0.05, 0.1, 0.2, 0.5} <= lams
+    assert {c.get("algorithm.target") for c in study.configurations.values()} >= {"eq10", "eq11"}

@@ -1,0 +1,53 @@
+"""A tiny two-configuration, one-seed study: run through Hydra multirun, continued without rerunning, reported."""
+
+import subprocess
+import sys
+
+import yaml
+from mlflow.tracking import MlflowClient
+
+from tests.conftest import ROOT
+
+TINY_STUDY = {
+    "name": "tiny_study",
+    "seeds": [1],
+    "common": {
+        "eval_episodes": 1,
+        "algorithm.hidden": [16, 16],
+        "algorithm.batch_size": 16,
+        "algorithm.updates_per_step": 0.1,
+    },
+    "environments": {"FetchReach": {"n_epochs": 2, "epoch_steps": 50}},
+    "configurations": {
+        "sac": {"algorithm": "sac"},
+        "curious": {"algorithm": "variance_sac", "algorithm.lam": 0.2, "algorithm.target": "eq11"},
+    },
+}
+
+
+def script(tmp_path, name, *args):
+    cmd = [sys.executable, str(ROOT / "experiments" / name), *args, "--tracking-uri", f"sqlite:///{tmp_path / 'm.db'}"]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=300, cwd=tmp_path)
+
+
+def test_tiny_study_runs_continues_and_reports(tmp_path):
+    study = tmp_path / "tiny_study.yaml"
+    study.write_text(yaml.safe_dump(TINY_STUDY))
+    first = script(tmp_path, "run_study.py", str(study))
+    assert first.returncode == 0, first.stdout + first.stderr
+    client = MlflowClient(f"sqlite:///{tmp_path / 'm.db'}")
+    experiment = client.get_experiment_by_name("tiny_study")
+    runs = client.search_runs([experiment.experiment_id])
+    assert sorted(r.data.params["algorithm.name"] for r in runs) == ["sac", "variance_sac"]
+    assert all(r.info.status == "FINISHED" for r in runs)
+    assert (tmp_path / "multirun").is_dir()
+
+    again = script(tmp_path, "run_study.py", str(study))
+    assert again.returncode == 0 and "start" not in again.stdout
+    assert len(client.search_runs([experiment.experiment_id])) == 2
+
+    report = script(tmp_path, "report.py", str(study), "--out", str(tmp_path / "report"))
+    assert report.returncode == 0, report.stderr
+    text = (tmp_path / "report" / "tables.md").read_text()
+    assert "| sac | 1/1 |" in text and "| curious | 1/1 |" in text
+    assert (tmp_path / "report" / "FetchReach_learning_curves.png").exists()
