@@ -10,6 +10,8 @@ epoch_steps: 1000        # env steps per epoch per worker
 eval_episodes: 10        # deterministic test episodes per epoch per worker
 torch_threads: 1
 device: cpu
+precision: auto         # auto | fp32 | bf16 (autocast for the updates)
+video: false             # true: a GIF of a test episode as an artifact (needs libegl1)
 mlflow:
   tracking_uri: sqlite:///mlflow.db
   experiment: ideas

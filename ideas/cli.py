@@ -28,6 +28,14 @@ def run_job(cfg: DictConfig) -> int:
         if mpi.is_root():
             print(f"error: {message}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    if spec.run.video:
+        from ideas.rendering import gl_problem
+
+        problem = gl_problem()
+        if problem:
+            if mpi.is_root():
+                print(f"error: {problem}", file=sys.stderr)
+            return EXIT_BAD_INPUT
     from ideas.runner import execute
 
     output_dir = Path(HydraConfig.get().runtime.output_dir)

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from ideas import algorithms
@@ -11,8 +13,7 @@ from ideas.framework import Framework
 from ideas.hyperparameters import ConfigError, flatten, parse
 from ideas.settings import RunSettings
 
-RESERVED_ALGORITHM_KEYS = ("name", "plugin")
-RESERVED_ENV_KEYS = ("name",)
+CONFIG_DIR = Path(__file__).resolve().parent.parent / "conf"
 
 
 @dataclass(frozen=True)
@@ -57,9 +58,23 @@ def load_spec(cfg: dict[str, Any]) -> RunSpec:
     env_name = env_cfg.pop("name", None)
     if not isinstance(env_name, str):
         raise ConfigError("env.name is missing; choose a group option such as env=FetchReach")
-    env_params = parse(registry.entry(env_name).Parameters, env_cfg, "env")
-    _check_schedule(run, hp, env_params)
+    env_entry = registry.entry(env_name)
+    env_params = parse(env_entry.Parameters, env_cfg, "env")
+    _check_schedule(run, hp, env_entry.horizon(env_params))
     return RunSpec(run, name, cls, hp, env_name, env_params)
+
+
+def spec_from_overrides(overrides: Sequence[str] = (), config_dir: Path = CONFIG_DIR) -> RunSpec:
+    """Compose ``conf/`` with command-line style ``overrides`` and validate it, as ``experiment/train.py`` does.
+
+    For notebooks, benchmarks and tests: ``spec_from_overrides(["algorithm=variance_sac", "seed=3"])``.
+    """
+    from hydra import compose, initialize_config_dir
+    from omegaconf import OmegaConf
+
+    with initialize_config_dir(config_dir=str(config_dir), version_base=None):
+        cfg = compose("config", overrides=list(overrides))
+    return load_spec(OmegaConf.to_container(cfg, resolve=True))
 
 
 def _group(cfg: dict[str, Any], name: str) -> dict[str, Any]:
@@ -69,13 +84,12 @@ def _group(cfg: dict[str, Any], name: str) -> dict[str, Any]:
     return group
 
 
-def _check_schedule(run: RunSettings, hp: Any, env_params: Any) -> None:
-    horizon = env_params.max_episode_steps
+def _check_schedule(run: RunSettings, hp: Any, horizon: int) -> None:
     if run.epoch_steps % horizon != 0:
         fix = max(horizon, run.epoch_steps // horizon * horizon)
         raise ConfigError(
-            f"epoch_steps={run.epoch_steps} must be a multiple of the episode length "
-            f"env.max_episode_steps={horizon}; try epoch_steps={fix}"
+            f"epoch_steps={run.epoch_steps} must be a multiple of the episode length {horizon} "
+            f"(env.max_episode_steps); try epoch_steps={fix}"
         )
     if hp.batch_size > hp.buffer_size:
         raise ConfigError(

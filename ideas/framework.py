@@ -187,10 +187,10 @@ class Framework(abc.ABC):
         self._env_seed = None
         observations, achieved, desired, actions = [obs["observation"]], [obs["achieved_goal"]], [], []
         for _ in range(self.horizon):
-            action = self._policy_action(obs, deterministic=False)
+            action = self.policy_action(obs, deterministic=False)
             desired.append(obs["desired_goal"])
             actions.append(action)
-            obs, _, terminated, _, _ = self.env.step(self._to_env_action(action))
+            obs, _, terminated, _, _ = self.env.step(self.to_env_action(action))
             observations.append(obs["observation"])
             achieved.append(obs["achieved_goal"])
             if terminated:
@@ -214,8 +214,8 @@ class Framework(abc.ABC):
             self._eval_seed = None
             total, info = 0.0, {}
             for _ in range(self.horizon):
-                action = self._policy_action(obs, deterministic=True)
-                obs, reward, _, _, info = self.eval_env.step(self._to_env_action(action))
+                action = self.policy_action(obs, deterministic=True)
+                obs, reward, _, _, info = self.eval_env.step(self.to_env_action(action))
                 total += float(reward)
             successes += float(info.get("is_success", 0.0))
             returns += total
@@ -236,13 +236,14 @@ class Framework(abc.ABC):
         self.obs_norm.update(episode.observations)
         self.goal_norm.update(np.concatenate([episode.desired_goals, episode.achieved_goals]))
 
-    def _policy_action(self, obs: dict[str, np.ndarray], deterministic: bool) -> np.ndarray:
+    def policy_action(self, obs: dict[str, np.ndarray], deterministic: bool) -> np.ndarray:
+        """The policy's action in [-1, 1] for one env observation dict."""
         inputs = np.concatenate([self.obs_norm(obs["observation"]), self.goal_norm(obs["desired_goal"])])
         with torch.no_grad():
             action = self.act(torch.from_numpy(inputs).to(self.device).unsqueeze(0), deterministic)
         return action.squeeze(0).cpu().numpy()
 
-    def _to_env_action(self, action: np.ndarray) -> np.ndarray:
+    def to_env_action(self, action: np.ndarray) -> np.ndarray:
         """Map a policy action in [-1, 1] to the env's action box."""
         space = self.env.action_space
         return np.clip(space.low + (action + 1.0) * 0.5 * (space.high - space.low), space.low, space.high)

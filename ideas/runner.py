@@ -18,9 +18,10 @@ from ideas import mpi
 from ideas.checkpoint import save_atomic
 from ideas.config import RunSpec
 from ideas.envs.registry import make_env
-from ideas.framework import Framework
+from ideas.framework import EVAL_SEED_OFFSET, Framework
 from ideas.learning_curve import plot_success
 from ideas.progress import Progress
+from ideas.rendering import record_episode
 from ideas.tracking import MlflowTracker, NullTracker, Tracker, mark_run_failed
 
 EXIT_INTERRUPTED = 130
@@ -99,8 +100,22 @@ def write_artifacts(
     policy = save_atomic(policy_checkpoint(agent, spec), output_dir / "policy.pt")
     title = f"{spec.algorithm_name} on {spec.env_name}, seed {spec.run.seed}"
     curve = plot_success(history, output_dir / "learning_curve.png", title)
-    for path in (config_path, policy, curve):
+    paths = [config_path, policy, curve]
+    if spec.run.video:
+        paths.append(record_video(agent, spec, output_dir / "test_episode.gif"))
+    for path in paths:
         tracker.log_artifact(path)
+
+
+def record_video(agent: Framework, spec: RunSpec, path: Path) -> Path:
+    """One deterministic test episode of the trained policy as a GIF."""
+    env = make_env(spec.env_name, spec.env_params, render_mode="rgb_array")
+    seed = spec.run.seed + EVAL_SEED_OFFSET
+
+    def policy(obs: dict) -> Any:
+        return agent.to_env_action(agent.policy_action(obs, deterministic=True))
+
+    return record_episode(env, policy, path, seed)
 
 
 def policy_checkpoint(agent: Framework, spec: RunSpec) -> dict[str, Any]:

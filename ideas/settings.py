@@ -40,5 +40,6 @@ class RunSettings:
         "update matmuls: fp32, or bf16 under autocast with fp32 weights (auto: bf16 where the CPU has it natively)",
         choices=("auto", "fp32", "bf16"),
     )
+    video: bool = hyper(False, "record one deterministic test episode as a GIF artifact at the end (needs libegl1)")
     mlflow: MlflowSettings = field(default_factory=MlflowSettings)
     early_stop: EarlyStopSettings = field(default_factory=EarlyStopSettings)

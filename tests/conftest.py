@@ -8,10 +8,8 @@ import sys
 from pathlib import Path
 
 import pytest
-from hydra import compose, initialize_config_dir
-from omegaconf import OmegaConf
 
-from ideas.config import RunSpec, load_spec
+from ideas.config import RunSpec, spec_from_overrides
 from ideas.framework import Framework
 from ideas.progress import Progress
 from ideas.runner import build_agent
@@ -31,9 +29,7 @@ TINY = (
 
 def compose_spec(*overrides: str) -> RunSpec:
     """Validate the project's config with ``overrides`` exactly as the CLI does."""
-    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):
-        cfg = compose("config", overrides=list(overrides))
-    return load_spec(OmegaConf.to_container(cfg, resolve=True))
+    return spec_from_overrides(overrides)
 
 
 def make_agent(*overrides: str) -> Framework:
@@ -69,6 +65,16 @@ def experiment_id(tmp_path: Path, name: str = "ideas") -> str:
     from mlflow.tracking import MlflowClient
 
     return MlflowClient(tracking_uri(tmp_path)).get_experiment_by_name(name).experiment_id
+
+
+@pytest.fixture
+def headless_gl() -> None:
+    """Skip unless a headless OpenGL library is present (CI installs it; see README)."""
+    from ideas.rendering import gl_problem
+
+    problem = gl_problem()
+    if problem:
+        pytest.skip(problem)
 
 
 @pytest.fixture

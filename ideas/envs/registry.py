@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from typing import Any
 
 import gymnasium as gym
 
 from ideas.hyperparameters import ConfigError, hyper
+from ideas.rendering import use_headless_backend
 from ideas.wrappers.finite_check import FiniteCheck
 
 
@@ -20,13 +21,38 @@ class FetchReachParameters:
 
 
 @dataclass(frozen=True)
+class BlockStackParameters:
+    """Settings of BlockStack (ideas/envs/block_stack.py)."""
+
+    n_blocks: int = hyper(1, "cubes to stack", low=1, high=4)
+    gripper_goal: str = hyper(
+        "above", "above: the gripper must also end above the tower; none: blocks only", choices=("above", "none")
+    )
+    gripper_height: float = hyper(0.1, "height of the gripper goal above the top block (m)", low=0.0)
+    distance_threshold: float = hyper(0.05, "success radius of every goal component (m)", low=0.0, low_open=True)
+    max_episode_steps: int | None = hyper(None, "steps per episode (null: max(50, 50·n_blocks))", low=1)
+
+
+@dataclass(frozen=True)
+class AntReachParameters:
+    """Settings of AntReach (ideas/envs/ant_reach.py)."""
+
+    goal_range: float = hyper(6.5, "goal x, y uniform in ±goal_range (m)", low=0.0, high=7.0)
+    start_range: float = hyper(6.0, "start x, y uniform in ±start_range (m)", low=0.0, high=7.0)
+    min_start_distance: float = hyper(8.0, "the start is resampled until farther than this from the goal (m)", low=0.0)
+    distance_threshold: float = hyper(0.4, "success radius around the goal (m)", low=0.0, low_open=True)
+    max_episode_steps: int = hyper(500, "steps per episode", low=1)
+
+
+@dataclass(frozen=True)
 class EnvEntry:
-    """A registered environment: its gymnasium id, parameter declaration and how to register it."""
+    """A registered environment: gymnasium id, parameter declaration, registration, kwargs and horizon."""
 
     gym_id: str
     Parameters: type
     register: Callable[[], None]
     make_kwargs: Callable[[Any], dict[str, Any]]
+    horizon: Callable[[Any], int]
 
 
 def _register_robotics() -> None:
@@ -35,8 +61,36 @@ def _register_robotics() -> None:
     gym.register_envs(gymnasium_robotics)
 
 
+def _register_own(gym_id: str, entry_point: str) -> Callable[[], None]:
+    def register() -> None:
+        if gym_id not in gym.registry:
+            gym.register(id=gym_id, entry_point=entry_point)
+
+    return register
+
+
+def _env_kwargs(params: Any) -> dict[str, Any]:
+    return {k: v for k, v in asdict(params).items() if k != "max_episode_steps"}
+
+
 ENVS: dict[str, EnvEntry] = {
-    "FetchReach": EnvEntry("FetchReach-v4", FetchReachParameters, _register_robotics, lambda p: {}),
+    "FetchReach": EnvEntry(
+        "FetchReach-v4", FetchReachParameters, _register_robotics, lambda p: {}, lambda p: p.max_episode_steps
+    ),
+    "BlockStack": EnvEntry(
+        "ideas/BlockStack-v0",
+        BlockStackParameters,
+        _register_own("ideas/BlockStack-v0", "ideas.envs.block_stack:BlockStackEnv"),
+        _env_kwargs,
+        lambda p: p.max_episode_steps or max(50, 50 * p.n_blocks),
+    ),
+    "AntReach": EnvEntry(
+        "ideas/AntReach-v0",
+        AntReachParameters,
+        _register_own("ideas/AntReach-v0", "ideas.envs.ant_reach:AntReachEnv"),
+        _env_kwargs,
+        lambda p: p.max_episode_steps,
+    ),
 }
 
 
@@ -55,9 +109,11 @@ def make_env(name: str, params: Any, render_mode: str | None = None) -> gym.Env:
     """Build env ``name`` with its validated ``params``, time limit and finiteness checks."""
     spec = entry(name)
     spec.register()
+    if render_mode is not None:
+        use_headless_backend()
     env = gym.make(
         spec.gym_id,
-        max_episode_steps=params.max_episode_steps,
+        max_episode_steps=spec.horizon(params),
         render_mode=render_mode,
         **spec.make_kwargs(params),
     )

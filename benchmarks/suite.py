@@ -1,0 +1,258 @@
+"""The performance suite: this project against Stable-Baselines3, side by side on this machine.
+
+    pip install -e '.[bench]'
+    python benchmarks/suite.py            # all rows, writes BENCHMARKS.md
+    python benchmarks/suite.py --quick    # fewer repetitions and seeds
+
+Rows (each a ratio to SB3 measured in the same run, medians of repetitions): gradient updates per second
+for N = 2, 4, 10 critics; wall-clock time to 0.9 test success on FetchReach; env steps per second against
+the bare physics ceiling; replay memory per transition; variance_sac's cost over sac. One torch thread.
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import statistics
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+import torch
+
+from ideas.config import spec_from_overrides
+from ideas.envs.registry import entry, make_env
+from ideas.framework import Framework
+from ideas.runner import build_agent
+
+ROOT = Path(__file__).resolve().parent.parent
+HIDDEN = "[256,256,256]"
+THRESHOLD = 0.9
+EVAL_EPISODES = 10
+CHECK_EVERY = 500
+
+
+def median_rate(fn: Callable[[], None], count: int, repetitions: int) -> float:
+    """Median over ``repetitions`` of ``count`` calls of ``fn`` per second (after one warm-up block)."""
+    fn_block(fn, max(5, count // 10))
+    rates = []
+    for _ in range(repetitions):
+        start = time.perf_counter()
+        fn_block(fn, count)
+        rates.append(count / (time.perf_counter() - start))
+    return statistics.median(rates)
+
+
+def fn_block(fn: Callable[[], None], count: int) -> None:
+    for _ in range(count):
+        fn()
+
+
+# ---------------------------------------------------------------- row 1 and 5: updates per second
+def ideas_agent(algorithm: str, n_critics: int, seed: int = 0) -> Framework:
+    spec = spec_from_overrides([f"algorithm={algorithm}", f"algorithm.n_critics={n_critics}", f"seed={seed}"])
+    agent = build_agent(spec)
+    for _ in range(20):
+        agent._store(agent.collect_episode())
+    return agent
+
+
+def ideas_update_rate(algorithm: str, n_critics: int, count: int, repetitions: int) -> float:
+    """Updates per second of this project's plugin, sampling included, exactly as its training loop runs them."""
+    agent = ideas_agent(algorithm, n_critics)
+
+    def update() -> None:
+        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=agent.bf16):
+            agent.train(agent.sample_batch())
+
+    return median_rate(update, count, repetitions)
+
+
+def sb3_model(n_critics: int, seed: int, learning_starts: int = 100):
+    """SB3 SAC + HerReplayBuffer with the published FetchReach settings (future k=4, 3x256, γ 0.95, lr 1e-3)."""
+    from stable_baselines3 import SAC, HerReplayBuffer
+
+    entry("FetchReach").register()
+    env = gym.make("FetchReach-v4")
+    return SAC(
+        "MultiInputPolicy",
+        env,
+        replay_buffer_class=HerReplayBuffer,
+        replay_buffer_kwargs={"n_sampled_goal": 4, "goal_selection_strategy": "future"},
+        policy_kwargs={"net_arch": [256, 256, 256], "n_critics": n_critics},
+        learning_rate=1e-3,
+        gamma=0.95,
+        batch_size=256,
+        buffer_size=1_000_000,
+        learning_starts=learning_starts,
+        seed=seed,
+        device="cpu",
+        verbose=0,
+    )
+
+
+def sb3_update_rate(n_critics: int, count: int, repetitions: int) -> float:
+    """Updates per second of SB3's ``SAC.train`` (HER sampling included)."""
+    model = sb3_model(n_critics, seed=0, learning_starts=10_000)
+    model.learn(total_timesteps=1000)
+    return median_rate(lambda: model.train(gradient_steps=1, batch_size=256), count, repetitions)
+
+
+# ---------------------------------------------------------------- row 2: time to 0.9 success
+def ideas_time_to_threshold(seed: int, max_steps: int) -> tuple[float, int]:
+    """Training seconds (evaluation excluded) and env steps until the test success rate reaches 0.9."""
+    agent = build_agent(spec_from_overrides([f"seed={seed}", f"eval_episodes={EVAL_EPISODES}"]))
+    trained = 0.0
+    updates = max(1, round(agent.hp.updates_per_step * agent.horizon))
+    while agent.env_steps < max_steps:
+        start = time.perf_counter()
+        for _ in range(CHECK_EVERY // agent.horizon):
+            agent._store(agent.collect_episode())
+            for _ in range(updates):
+                with torch.autocast("cpu", dtype=torch.bfloat16, enabled=agent.bf16):
+                    agent.train(agent.sample_batch())
+        trained += time.perf_counter() - start
+        if agent.evaluate()["test/success_rate"] >= THRESHOLD:
+            return trained, agent.env_steps
+    return float("inf"), agent.env_steps
+
+
+def sb3_time_to_threshold(seed: int, max_steps: int) -> tuple[float, int]:
+    """The same measurement for SB3: learn in blocks of 500 steps, evaluate deterministically between them."""
+    model = sb3_model(2, seed)
+    eval_env = gym.make("FetchReach-v4")
+    eval_env.reset(seed=seed + 100_000)
+    trained, steps = 0.0, 0
+    while steps < max_steps:
+        start = time.perf_counter()
+        model.learn(total_timesteps=CHECK_EVERY, reset_num_timesteps=False)
+        trained += time.perf_counter() - start
+        steps += CHECK_EVERY
+        if sb3_success(model, eval_env) >= THRESHOLD:
+            return trained, steps
+    return float("inf"), steps
+
+
+def sb3_success(model, env: gym.Env) -> float:
+    successes = 0.0
+    for _ in range(EVAL_EPISODES):
+        obs, _ = env.reset()
+        info: dict = {}
+        for _ in range(env.spec.max_episode_steps):
+            action, _ = model.predict(obs, deterministic=True)
+            obs, _, _, _, info = env.step(action)
+        successes += float(info["is_success"])
+    return successes / EVAL_EPISODES
+
+
+# ---------------------------------------------------------------- rows 3 and 4: env speed, buffer memory
+def env_rates(name: str, steps: int) -> tuple[float, float]:
+    """Env steps per second through the factory (random actions) and the bare ``mj_step`` × substeps ceiling."""
+    spec = spec_from_overrides([f"env={name}"])
+    env = make_env(spec.env_name, spec.env_params)
+    env.reset(seed=0)
+    actions = [env.action_space.sample() for _ in range(steps)]
+    horizon = spec.env_params.max_episode_steps
+    start = time.perf_counter()
+    for i, action in enumerate(actions):
+        env.step(action)
+        if (i + 1) % horizon == 0:
+            env.reset()
+    env_rate = steps / (time.perf_counter() - start)
+    model, data = env.unwrapped.model, env.unwrapped.data
+    substeps = env.unwrapped.n_substeps if hasattr(env.unwrapped, "n_substeps") else env.unwrapped.frame_skip
+    start = time.perf_counter()
+    for _ in range(steps):
+        mujoco.mj_step(model, data, nstep=substeps)
+    ceiling = steps / (time.perf_counter() - start)
+    return env_rate, ceiling
+
+
+def buffer_bytes_per_transition(name: str) -> float:
+    spec = spec_from_overrides([f"env={name}", "algorithm.buffer_size=100000"])
+    agent = build_agent(spec)
+    return agent.buffer.nbytes / (agent.buffer.max_episodes * agent.horizon)
+
+
+# ---------------------------------------------------------------- the report
+def main() -> None:
+    parser = argparse.ArgumentParser(description="ideas vs Stable-Baselines3 on this machine")
+    parser.add_argument("--quick", action="store_true", help="fewer repetitions and seeds")
+    parser.add_argument("--out", type=Path, default=ROOT / "BENCHMARKS.md")
+    parser.add_argument("--envs", nargs="+", default=["FetchReach"])
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    reps, count = (3, 60) if args.quick else (5, 150)
+    seeds = (1,) if args.quick else (1, 2, 3)
+    lines = header()
+
+    lines += ["## 1. Gradient updates per second (batch 256, 3×256, FetchReach sizes; sampling included)", ""]
+    lines += ["| critics N | ideas sac | ideas variance_sac | SB3 SAC | sac / SB3 | variance_sac / SB3 |"]
+    lines += ["|---|---|---|---|---|---|"]
+    overhead = {}
+    for n in (2, 4, 10):
+        sb3 = sb3_update_rate(n, count, reps)
+        sac = ideas_update_rate("sac", n, count, reps)
+        vsac = ideas_update_rate("variance_sac", n, count, reps)
+        overhead[n] = sac / vsac
+        lines.append(f"| {n} | {sac:.1f} | {vsac:.1f} | {sb3:.1f} | {sac / sb3:.2f}× | {vsac / sb3:.2f}× |")
+        print(lines[-1], flush=True)
+
+    lines += ["", "## 2. Wall-clock training time to 0.9 test success on FetchReach (evaluation excluded)", ""]
+    lines += ["| seed | ideas (defaults) | env steps | SB3 | env steps |", "|---|---|---|---|---|"]
+    ours, theirs = [], []
+    for seed in seeds:
+        t_ideas, s_ideas = ideas_time_to_threshold(seed, 10_000)
+        t_sb3, s_sb3 = sb3_time_to_threshold(seed, 10_000)
+        ours.append(t_ideas)
+        theirs.append(t_sb3)
+        lines.append(f"| {seed} | {t_ideas:.1f} s | {s_ideas} | {t_sb3:.1f} s | {s_sb3} |")
+        print(lines[-1], flush=True)
+    m_ours, m_theirs = statistics.median(ours), statistics.median(theirs)
+    lines += [f"| median | {m_ours:.1f} s | | {m_theirs:.1f} s | |", "", f"Ratio ideas / SB3: {m_ours / m_theirs:.2f}×"]
+
+    lines += ["", "## 3. Env steps per second (random actions) against the bare physics ceiling", ""]
+    lines += ["| env | through the factory | mj_step × substeps | fraction of ceiling |", "|---|---|---|---|"]
+    for name in args.envs:
+        rate, ceiling = env_rates(name, 2000 if args.quick else 5000)
+        lines.append(f"| {name} | {rate:.0f} | {ceiling:.0f} | {rate / ceiling:.2f} |")
+
+    lines += ["", "## 4. Replay buffer memory per stored transition", ""]
+    lines += ["| env | bytes per transition |", "|---|---|"]
+    for name in args.envs:
+        lines.append(f"| {name} | {buffer_bytes_per_transition(name):.0f} |")
+
+    lines += ["", "## 5. variance_sac's cost per update over sac (same N)", ""]
+    lines += ["| critics N | time per update, variance_sac / sac |", "|---|---|"]
+    lines += [f"| {n} | {ratio:.2f}× |" for n, ratio in overhead.items()]
+    lines += optimisation_log()
+    args.out.write_text("\n".join(lines) + "\n")
+    print(f"wrote {args.out}")
+
+
+def header() -> list[str]:
+    import stable_baselines3
+
+    cpu = platform.processor() or platform.machine()
+    return [
+        "# Benchmarks",
+        "",
+        "Written by `python benchmarks/suite.py`; every ratio compares numbers measured in that same run.",
+        "",
+        f"- machine: {cpu}, {torch.get_num_threads()} torch thread, Python {platform.python_version()}",
+        f"- torch {torch.__version__}, mujoco {mujoco.__version__}, gymnasium {gym.__version__}, "
+        f"stable-baselines3 {stable_baselines3.__version__}, numpy {np.__version__}",
+        "",
+    ]
+
+
+def optimisation_log() -> list[str]:
+    path = ROOT / "benchmarks" / "optimisation_log.md"
+    return ["", *path.read_text().splitlines()] if path.exists() else []
+
+
+if __name__ == "__main__":
+    main()

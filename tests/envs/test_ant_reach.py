@@ -1,0 +1,40 @@
+"""AntReach: start and goal ranges, success radius, observation size."""
+
+import numpy as np
+
+from ideas.envs.ant_reach import AntReachEnv
+
+
+def test_start_and_goal_respect_their_ranges():
+    env = AntReachEnv()
+    for seed in range(20):
+        obs, _ = env.reset(seed=seed)
+        goal, start = obs["desired_goal"], obs["achieved_goal"]
+        assert np.all(np.abs(goal[:2]) <= 6.5) and 0.45 <= goal[2] <= 0.55
+        assert np.all(np.abs(start[:2]) <= 6.0)
+        assert np.linalg.norm(start[:2] - goal[:2]) > 8.0
+        assert obs["observation"].shape == (29,)
+
+
+def test_easier_variant_through_its_ranges():
+    env = AntReachEnv(goal_range=1.0, start_range=1.0, min_start_distance=0.5)
+    obs, _ = env.reset(seed=0)
+    assert np.linalg.norm(obs["achieved_goal"][:2] - obs["desired_goal"][:2]) > 0.5
+    assert np.all(np.abs(obs["desired_goal"][:2]) <= 1.0)
+
+
+def test_success_within_the_distance_threshold():
+    env = AntReachEnv(distance_threshold=0.4)
+    goal = np.array([1.0, 2.0, 0.5])
+    inside, outside = goal + np.array([0.39, 0, 0]), goal + np.array([0, 0.41, 0])
+    np.testing.assert_array_equal(env.compute_reward(np.stack([goal, inside, outside]), goal, None), [0, 0, -1])
+
+
+def test_torso_placed_on_the_goal_succeeds():
+    env = AntReachEnv()
+    env.reset(seed=2)
+    qpos = env.data.qpos.copy()
+    qpos[:3] = env.goal
+    env.set_state(qpos, np.zeros(env.model.nv))
+    _, reward, terminated, _, info = env.step(np.zeros(8))
+    assert reward == 0.0 and info["is_success"] == 1.0 and not terminated

@@ -1,0 +1,72 @@
+"""What HER and the framework rely on, for every registered environment."""
+
+import numpy as np
+import pytest
+
+from ideas.config import spec_from_overrides
+from ideas.envs.registry import ENVS, make_env
+
+NAMES = sorted(ENVS)
+
+
+def build(name, *overrides, render_mode=None):
+    spec = spec_from_overrides([f"env={name}", *overrides])
+    return make_env(spec.env_name, spec.env_params, render_mode=render_mode)
+
+
+def rollout(env, seed, actions):
+    obs, _ = env.reset(seed=seed)
+    trajectory = [obs]
+    rewards, successes = [], []
+    for action in actions:
+        obs, reward, terminated, _, info = env.step(action)
+        assert not terminated
+        trajectory.append(obs)
+        rewards.append(reward)
+        successes.append(info["is_success"])
+    return trajectory, np.array(rewards), np.array(successes)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_same_seed_same_trajectory_other_seed_differs(name):
+    env_a, env_b = build(name), build(name)
+    actions = [env_a.action_space.sample() for _ in range(30)]
+    a, _, _ = rollout(env_a, 11, actions)
+    b, _, _ = rollout(env_b, 11, actions)
+    for x, y in zip(a, b, strict=True):
+        for key in x:
+            np.testing.assert_array_equal(x[key], y[key])
+    c, _, _ = rollout(env_b, 12, actions)
+    assert not np.array_equal(a[0]["desired_goal"], c[0]["desired_goal"])
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_batched_compute_reward_equals_step_rewards_and_success(name):
+    env = build(name)
+    actions = [env.action_space.sample() for _ in range(40)]
+    trajectory, rewards, successes = rollout(env, 3, actions)
+    achieved = np.stack([o["achieved_goal"] for o in trajectory[1:]])
+    desired = np.stack([o["desired_goal"] for o in trajectory[1:]])
+    batch = env.unwrapped.compute_reward(achieved, desired, None)
+    np.testing.assert_array_equal(batch, rewards)
+    np.testing.assert_array_equal(batch == 0, successes.astype(bool))
+    # A goal equal to the achieved goal is a success in the batched call too.
+    np.testing.assert_array_equal(env.unwrapped.compute_reward(achieved, achieved, None), np.zeros(len(achieved)))
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_spaces_match_observations(name):
+    env = build(name)
+    obs, _ = env.reset(seed=0)
+    for key, space in env.observation_space.spaces.items():
+        assert obs[key].shape == space.shape, key
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_rgb_array_render_is_an_image(name, headless_gl):
+    env = build(name, render_mode="rgb_array")
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.shape == (480, 480, 3) and frame.dtype == np.uint8
+    assert frame.std() > 5  # not a blank image
+    env.close()
