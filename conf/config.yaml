@@ -15,6 +15,9 @@ video: false             # true: a GIF of a test episode as an artifact (needs l
 mlflow:
   tracking_uri: sqlite:///mlflow.db
   experiment: ideas
+checkpoint:
+  buffer: true           # include the replay buffer in checkpoint.pt (exact resume)
+resume: null             # a run directory or MLflow run id to continue
 early_stop:
   success_rate: null     # e.g. 0.95 to stop once reached
   patience: 1

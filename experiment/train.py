@@ -9,7 +9,7 @@ from pathlib import Path
 import hydra
 from omegaconf import DictConfig
 
-from ideas.cli import EXIT_BAD_INPUT, composition_error, mpi_overrides, run_job
+from ideas.cli import EXIT_BAD_INPUT, composition_error, mpi_overrides, output_dir_problem, run_job
 
 CONFIG_DIR = Path(__file__).resolve().parent.parent / "conf"
 
@@ -23,7 +23,7 @@ def main(cfg: DictConfig) -> None:
 
 
 if __name__ == "__main__":
-    problem = composition_error(sys.argv[1:], CONFIG_DIR)
+    problem = composition_error(sys.argv[1:], CONFIG_DIR) or output_dir_problem(sys.argv[1:])
     if problem:
         print(f"error: {problem}", file=sys.stderr)
         sys.exit(EXIT_BAD_INPUT)

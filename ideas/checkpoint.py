@@ -1,4 +1,8 @@
-"""Checkpoint files: written atomically, read without executing code."""
+"""Checkpoint files: written atomically, read without executing code.
+
+Files are ``torch.save`` archives of tensors, numbers, strings and containers only (numpy arrays are stored as
+tensors), so :func:`load` can use ``torch.load(weights_only=True)``: opening one never runs code.
+"""
 
 from __future__ import annotations
 
@@ -6,18 +10,57 @@ import os
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import torch
+
+from ideas.hyperparameters import ConfigError
+
+FORMAT = "ideas-checkpoint-1"
+FILENAME = "checkpoint.pt"
 
 
 def save_atomic(state: dict[str, Any], path: Path) -> Path:
-    """``torch.save`` to a temporary file beside ``path``, then rename: a crash never leaves a partial file."""
+    """Write ``state`` to a temporary file beside ``path``, then rename: a crash never leaves a partial file."""
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
-    torch.save(state, tmp)
+    torch.save(_to_tensors(state), tmp)
     os.replace(tmp, path)
     return path
 
 
+def save_training(state: dict[str, Any], path: Path) -> Path:
+    """Save a full training checkpoint (marked with the format tag that :func:`load_training` checks)."""
+    return save_atomic({"format": FORMAT, **state}, path)
+
+
 def load(path: Path) -> dict[str, Any]:
-    """Read a checkpoint with ``weights_only=True`` (tensors, numbers, strings and containers only)."""
+    """Read a file written by :func:`save_atomic` with ``weights_only=True``."""
     return torch.load(path, map_location="cpu", weights_only=True)
+
+
+def load_training(path: Path) -> dict[str, Any]:
+    """Read a training checkpoint.
+
+    Raises:
+        ConfigError: the file is missing, truncated, not a torch archive, or not an ideas checkpoint.
+    """
+    if not path.is_file():
+        raise ConfigError(f"resume: no checkpoint at {path}; pass a run directory that holds {FILENAME} or its run id")
+    try:
+        state = load(path)
+    except Exception as exc:  # truncated archive, foreign pickle, refused global: all the same to the user
+        reason = str(exc).splitlines()[0][:120] if str(exc) else type(exc).__name__
+        raise ConfigError(f"resume: {path} is not a readable checkpoint ({reason}); it may be truncated") from None
+    if not isinstance(state, dict) or state.get("format") != FORMAT:
+        raise ConfigError(f"resume: {path} is not an ideas training checkpoint (format {FORMAT} expected)")
+    return state
+
+
+def _to_tensors(obj: Any) -> Any:
+    if isinstance(obj, np.ndarray):
+        return torch.from_numpy(np.ascontiguousarray(obj))
+    if isinstance(obj, dict):
+        return {k: _to_tensors(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return type(obj)(_to_tensors(v) for v in obj)
+    return obj

@@ -20,9 +20,18 @@ def run_job(cfg: DictConfig) -> int:
     from ideas.config import load_spec
     from ideas.hyperparameters import ConfigError
 
+    resumed = None
+    output_dir = Path(HydraConfig.get().runtime.output_dir)
     try:
         container = OmegaConf.to_container(cfg, resolve=True)
+        container.pop("hydra", None)
+        if container.get("resume"):
+            from ideas.resume import prepare
+
+            container, resumed = prepare(container, list(HydraConfig.get().overrides.task))
+            output_dir = Path(resumed["run_dir"])
         spec = load_spec(container)
+        check_writable(output_dir)
     except (ConfigError, OmegaConfBaseException) as exc:
         message = str(exc).splitlines()[0]
         if mpi.is_root():
@@ -38,8 +47,22 @@ def run_job(cfg: DictConfig) -> int:
             return EXIT_BAD_INPUT
     from ideas.runner import execute
 
-    output_dir = Path(HydraConfig.get().runtime.output_dir)
-    return execute(spec, OmegaConf.to_yaml(cfg, resolve=True), output_dir)
+    return execute(spec, container, output_dir, resumed)
+
+
+def check_writable(directory: Path) -> None:
+    """Raise ConfigError unless files can be created in ``directory``."""
+    from ideas.hyperparameters import ConfigError
+
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+        probe = directory / ".write_test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise ConfigError(
+            f"output directory {directory} is not writable ({exc.strerror}); choose another with hydra.run.dir=<dir>"
+        ) from None
 
 
 def composition_error(argv: list[str], config_dir: Path) -> str | None:
@@ -64,6 +87,21 @@ def composition_error(argv: list[str], config_dir: Path) -> str | None:
         first = str(exc).splitlines()[0]
         return f"{first} Unknown key or bad override syntax; `--help` lists the keys."
     return None
+
+
+def output_dir_problem(argv: list[str]) -> str | None:
+    """One line if Hydra could not create its output directory (``hydra.run.dir`` or ``./outputs``), else None."""
+    import os
+
+    target = next((Path(a.split("=", 1)[1]) for a in argv if a.startswith("hydra.run.dir=")), Path("outputs"))
+    existing = target.absolute()
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if os.access(existing, os.W_OK):
+        return None
+    return (
+        f"output directory {target} cannot be created ({existing} is not writable); choose one with hydra.run.dir=<dir>"
+    )
 
 
 def mpi_overrides(argv: list[str]) -> list[str]:

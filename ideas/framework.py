@@ -9,10 +9,11 @@ from __future__ import annotations
 
 import abc
 import hashlib
+import math
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
-from typing import ClassVar, NamedTuple
+from typing import Any, ClassVar, NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -59,6 +60,10 @@ class Batch(NamedTuple):
 
 
 EnvFactory = Callable[[], gym.Env]
+
+
+class TrainingDiverged(RuntimeError):
+    """A loss or a parameter became NaN or infinite."""
 
 
 def uses_bf16(precision: str, device: torch.device) -> bool:
@@ -116,6 +121,12 @@ class Framework(abc.ABC):
         )
         self.env_steps = 0
         self.epoch = 0
+        self.episode_in_epoch = 0
+        self.sums: dict[str, torch.Tensor] = {}
+        self.epoch_seconds = 0.0
+        self.history: list[dict[str, float]] = []
+        self.streak = 0
+        self.stop_requested = False
 
     # ----------------------------------------------------------------- plugin interface
     @abc.abstractmethod
@@ -144,38 +155,72 @@ class Framework(abc.ABC):
         optimizer.step()
 
     # ----------------------------------------------------------------- the loop
-    def learn(self, tracker: Tracker, progress: Progress) -> list[dict[str, float]]:
-        """Train for ``run.n_epochs`` epochs (or until early stopping); returns the per-epoch metrics."""
+    def learn(
+        self, tracker: Tracker, progress: Progress, on_checkpoint: Callable[[], None] | None = None
+    ) -> list[dict[str, float]]:
+        """Train until ``run.n_epochs`` epochs (or early stopping); returns the per-epoch metrics.
+
+        Resumes from the loop position of :meth:`load_training_state`, if one was loaded. ``on_checkpoint``
+        is called after every epoch, before its metrics are logged, and when a stop was requested
+        (:attr:`stop_requested`, checked between episodes), after which :class:`KeyboardInterrupt` is raised.
+        """
+        save = on_checkpoint or (lambda: None)
         mpi.broadcast_tensors(self._all_tensors())
         episodes_per_epoch = self.run.epoch_steps // self.horizon
         updates_per_episode = max(1, round(self.hp.updates_per_step * self.horizon))
-        history: list[dict[str, float]] = []
-        streak = 0
-        while self.epoch < self.run.n_epochs:
+        progress.advance(self.env_steps)
+        while self.epoch < self.run.n_epochs and not self._stopped_early():
             start = time.perf_counter()
-            sums: dict[str, torch.Tensor] = {}
-            for _ in range(episodes_per_epoch):
+            while self.episode_in_epoch < episodes_per_epoch:
+                if self._stop_now():
+                    self.epoch_seconds += time.perf_counter() - start
+                    save()
+                    raise KeyboardInterrupt
                 self._store(self.collect_episode())
                 for _ in range(updates_per_episode):
                     with torch.autocast(self.device.type, dtype=torch.bfloat16, enabled=self.bf16):
                         metrics = self.train(self.sample_batch())
                     for key, value in metrics.items():
-                        sums[key] = sums.get(key, 0.0) + value.detach().float()
+                        self.sums[key] = self.sums.get(key, 0.0) + value.detach().float()
+                self.episode_in_epoch += 1
                 progress.advance(self.horizon * self.world_size)
-            self.epoch += 1
-            metrics = {f"train/{k}": float(v) / (episodes_per_epoch * updates_per_episode) for k, v in sums.items()}
-            metrics |= self.evaluate()
-            elapsed = time.perf_counter() - start
-            metrics["time/env_steps"] = float(self.env_steps)
-            metrics["time/steps_per_s"] = episodes_per_epoch * self.horizon * self.world_size / elapsed
-            metrics["time/epoch"] = float(self.epoch)
-            history.append(metrics)
+            self.epoch_seconds += time.perf_counter() - start
+            metrics = self._finish_epoch(episodes_per_epoch * updates_per_episode, episodes_per_epoch)
+            save()
             tracker.log_metrics(metrics, step=self.env_steps)
             progress.epoch_done(self.epoch, self.env_steps, metrics["test/success_rate"], metrics["time/steps_per_s"])
-            streak = streak + 1 if self._reached_goal(metrics) else 0
-            if streak >= self.run.early_stop.patience:
-                break
-        return history
+        return self.history
+
+    def _finish_epoch(self, n_updates: int, n_episodes: int) -> dict[str, float]:
+        """Average the epoch's train metrics, evaluate, check for divergence, reset the epoch counters."""
+        self.epoch += 1
+        metrics = {f"train/{k}": float(v) / n_updates for k, v in self.sums.items()}
+        bad = [k for k, v in metrics.items() if not math.isfinite(v)]
+        if bad or not self._parameters_finite():
+            what = ", ".join(bad) if bad else "a network parameter"
+            raise TrainingDiverged(f"training diverged in epoch {self.epoch}: {what} is not finite")
+        start = time.perf_counter()
+        metrics |= self.evaluate()
+        seconds = self.epoch_seconds + time.perf_counter() - start
+        metrics["time/env_steps"] = float(self.env_steps)
+        metrics["time/steps_per_s"] = n_episodes * self.horizon * self.world_size / seconds
+        metrics["time/epoch"] = float(self.epoch)
+        self.history.append(metrics)
+        self.streak = self.streak + 1 if self._reached_goal(metrics) else 0
+        self.episode_in_epoch, self.sums, self.epoch_seconds = 0, {}, 0.0
+        return metrics
+
+    def _stopped_early(self) -> bool:
+        return self.streak >= self.run.early_stop.patience
+
+    def _stop_now(self) -> bool:
+        """Whether any worker was asked to stop (decided together, so all ranks stop at the same episode)."""
+        if self.world_size == 1:
+            return self.stop_requested
+        return bool(mpi.allreduce_max(np.array([float(self.stop_requested)]))[0])
+
+    def _parameters_finite(self) -> bool:
+        return all(bool(torch.isfinite(t).all()) for t in self._all_tensors() if t.is_floating_point())
 
     def _reached_goal(self, metrics: dict[str, float]) -> bool:
         threshold = self.run.early_stop.success_rate
@@ -247,6 +292,62 @@ class Framework(abc.ABC):
         """Map a policy action in [-1, 1] to the env's action box."""
         space = self.env.action_space
         return np.clip(space.low + (action + 1.0) * 0.5 * (space.high - space.low), space.low, space.high)
+
+    # ----------------------------------------------------------------- checkpoint state
+    def stateful_parts(self) -> dict[str, Any]:
+        """Every attribute with ``state_dict``/``load_state_dict`` (networks, optimisers, normalisers, a
+        plugin's own estimators), by attribute name; the replay buffer is handled on its own."""
+        return {
+            name: value
+            for name, value in vars(self).items()
+            if name != "buffer" and hasattr(value, "state_dict") and hasattr(value, "load_state_dict")
+        }
+
+    def training_state(self, include_buffer: bool) -> dict[str, Any]:
+        """The whole state needed to continue training exactly: parts, RNGs, loop position, buffer."""
+        state = {
+            "parts": {name: part.state_dict() for name, part in self.stateful_parts().items()},
+            "rng": {
+                "torch": torch.get_rng_state(),
+                "numpy": self.rng.bit_generator.state,
+                "env": self.env.unwrapped.np_random.bit_generator.state,
+                "eval_env": self.eval_env.unwrapped.np_random.bit_generator.state,
+                "env_seed": self._env_seed,
+                "eval_seed": self._eval_seed,
+            },
+            "loop": {
+                "epoch": self.epoch,
+                "episode_in_epoch": self.episode_in_epoch,
+                "env_steps": self.env_steps,
+                "sums": dict(self.sums),
+                "epoch_seconds": self.epoch_seconds,
+                "history": list(self.history),
+                "streak": self.streak,
+            },
+        }
+        if include_buffer:
+            state["buffer"] = self.buffer.state_dict()
+        return state
+
+    def load_training_state(self, state: dict[str, Any], worker_state: bool = True) -> None:
+        """Restore :meth:`training_state`; without ``worker_state`` only the shared parts and the loop
+        position (other MPI ranks: their own buffers and random streams start afresh)."""
+        for name, part in self.stateful_parts().items():
+            part.load_state_dict(state["parts"][name])
+        loop = state["loop"]
+        self.epoch, self.episode_in_epoch, self.env_steps = loop["epoch"], loop["episode_in_epoch"], loop["env_steps"]
+        self.sums, self.epoch_seconds = dict(loop["sums"]), loop["epoch_seconds"]
+        self.history, self.streak = list(loop["history"]), loop["streak"]
+        if not worker_state:
+            return
+        rng = state["rng"]
+        torch.set_rng_state(rng["torch"])
+        self.rng.bit_generator.state = rng["numpy"]
+        self.env.unwrapped.np_random.bit_generator.state = rng["env"]
+        self.eval_env.unwrapped.np_random.bit_generator.state = rng["eval_env"]
+        self._env_seed, self._eval_seed = rng["env_seed"], rng["eval_seed"]
+        if "buffer" in state:
+            self.buffer.load_state_dict(state["buffer"])
 
     def parameter_digest(self) -> str:
         """SHA-256 of every trained tensor's bytes: equal on all workers when they are in sync."""

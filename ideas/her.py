@@ -87,6 +87,25 @@ class HerReplayBuffer:
         """Bytes of the storage arrays."""
         return sum(a.nbytes for a in (self.observations, self.achieved_goals, self.desired_goals, self.actions))
 
+    def state_dict(self) -> dict[str, np.ndarray | int]:
+        """The stored episodes (only the filled rows) and the write position, for checkpoints."""
+        n = self.n_episodes
+        return {
+            "observations": self.observations[:n],
+            "achieved_goals": self.achieved_goals[:n],
+            "desired_goals": self.desired_goals[:n],
+            "actions": self.actions[:n],
+            "n_episodes": n,
+            "next": self._next,
+        }
+
+    def load_state_dict(self, state: dict[str, np.ndarray | int]) -> None:
+        """Restore :meth:`state_dict` into a buffer of the same shape."""
+        n = int(state["n_episodes"])
+        for name in ("observations", "achieved_goals", "desired_goals", "actions"):
+            getattr(self, name)[:n] = np.asarray(state[name])
+        self.n_episodes, self._next = n, int(state["next"])
+
     def store(self, episode: Episode) -> None:
         """Write one episode, overwriting the oldest when full."""
         i = self._next

@@ -6,25 +6,30 @@ Every exit path closes the MLflow run: FINISHED, FAILED on an exception, KILLED 
 from __future__ import annotations
 
 import shlex
+import signal
 import subprocess
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from functools import partial
 from pathlib import Path
 from typing import Any
 
 import torch
+import yaml
 
 from ideas import mpi
-from ideas.checkpoint import save_atomic
+from ideas.checkpoint import FILENAME, save_atomic, save_training
 from ideas.config import RunSpec
 from ideas.envs.registry import make_env
-from ideas.framework import EVAL_SEED_OFFSET, Framework
+from ideas.framework import EVAL_SEED_OFFSET, Framework, TrainingDiverged
 from ideas.learning_curve import plot_success
 from ideas.progress import Progress
 from ideas.rendering import record_episode
 from ideas.tracking import MlflowTracker, NullTracker, Tracker, mark_run_failed
 
 EXIT_INTERRUPTED = 130
+EXIT_DIVERGED = 3
 
 
 def build_agent(spec: RunSpec) -> Framework:
@@ -34,36 +39,64 @@ def build_agent(spec: RunSpec) -> Framework:
     return spec.algorithm(make, spec.algorithm_hp, spec.run)
 
 
-def execute(spec: RunSpec, config_yaml: str, output_dir: Path) -> int:
+def execute(spec: RunSpec, config: dict[str, Any], output_dir: Path, resumed: dict[str, Any] | None = None) -> int:
     """Train ``spec`` to the end; returns the process exit code.
 
-    Rank 0 owns the MLflow run; other ranks track nothing. If any rank raises under MPI, the run is marked
-    FAILED and the whole job is aborted so no worker waits forever in a collective.
+    Rank 0 owns the MLflow run and writes ``checkpoint.pt`` into ``output_dir`` after every epoch and on
+    Ctrl-C / SIGTERM; ``resumed`` (a loaded checkpoint) continues its run. If any rank raises under MPI, the
+    run is marked FAILED and the whole job is aborted so no worker waits forever in a collective.
     """
     agent = build_agent(spec)
+    if resumed is not None:
+        agent.load_training_state(resumed["training"], worker_state=mpi.is_root())
     tracker: Tracker = NullTracker()
     run_id = None
     status = "FAILED"
+    checkpoint_path = output_dir / FILENAME
     try:
         if mpi.is_root():
             tracker = MlflowTracker(
-                spec.run.mlflow.tracking_uri, spec.run.mlflow.experiment, spec.params(agent.world_size), run_tags()
+                spec.run.mlflow.tracking_uri,
+                spec.run.mlflow.experiment,
+                spec.params(agent.world_size),
+                run_tags() | {"ideas.run_dir": str(output_dir.resolve())},
+                resume_run_id=resumed["mlflow_run_id"] if resumed else None,
             )
+            if resumed is not None:
+                log_missing_epochs(tracker, agent.history)
         run_id = mpi.broadcast(tracker.run_id)
+
+        def save_checkpoint() -> None:
+            if mpi.is_root():
+                state = {
+                    "training": agent.training_state(include_buffer=spec.run.checkpoint.buffer),
+                    "config": config,
+                    "mlflow_run_id": run_id,
+                    "run_dir": str(output_dir.resolve()),
+                }
+                save_training(state, checkpoint_path)
+
         total = spec.run.n_epochs * spec.run.epoch_steps * agent.world_size
         progress = Progress(total, spec.run.n_epochs, enabled=mpi.is_root())
-        try:
-            history = agent.learn(tracker, progress)
-        finally:
-            progress.close()
+        with stop_on_signals(agent):
+            try:
+                history = agent.learn(tracker, progress, on_checkpoint=save_checkpoint)
+            finally:
+                progress.close()
         check_workers_in_sync(agent, tracker)
         if mpi.is_root():
-            write_artifacts(agent, spec, history, config_yaml, output_dir, tracker)
+            write_artifacts(agent, spec, history, yaml.safe_dump(config, sort_keys=False), output_dir, tracker)
         status = "FINISHED"
         return 0
     except KeyboardInterrupt:
         status = "KILLED"
+        if mpi.is_root():
+            print(f"interrupted: checkpoint in {checkpoint_path}; continue with resume={output_dir}", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except TrainingDiverged as exc:
+        if mpi.is_root():
+            print(f"error: {exc}; the last good checkpoint is {checkpoint_path}", file=sys.stderr)
+        return EXIT_DIVERGED
     except Exception as exc:
         if agent.world_size > 1:
             if run_id is not None and not mpi.is_root():
@@ -73,6 +106,32 @@ def execute(spec: RunSpec, config_yaml: str, output_dir: Path) -> int:
         raise
     finally:
         tracker.end(status)
+
+
+@contextmanager
+def stop_on_signals(agent: Framework) -> Iterator[None]:
+    """First Ctrl-C or SIGTERM: ask ``agent`` to checkpoint and stop at the next episode; second: stop now."""
+
+    def handler(signum: int, frame: Any) -> None:
+        if agent.stop_requested:
+            raise KeyboardInterrupt
+        agent.stop_requested = True
+
+    previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for sig, old in previous.items():
+            signal.signal(sig, old)
+
+
+def log_missing_epochs(tracker: Tracker, history: list[dict[str, float]]) -> None:
+    """Log the checkpointed epochs whose metrics a killed run did not get to log (no gaps, no duplicates)."""
+    logged = tracker.logged_steps("time/epoch")
+    for metrics in history:
+        step = int(metrics["time/env_steps"])
+        if step not in logged:
+            tracker.log_metrics(metrics, step=step)
 
 
 def check_workers_in_sync(agent: Framework, tracker: Tracker) -> None:

@@ -26,6 +26,13 @@ class EarlyStopSettings:
 
 
 @dataclass(frozen=True)
+class CheckpointSettings:
+    """What the per-epoch checkpoint (``checkpoint.pt`` in the run directory) holds."""
+
+    buffer: bool = hyper(True, "include the replay buffer, so a resumed run continues exactly")
+
+
+@dataclass(frozen=True)
 class RunSettings:
     """Seeding, schedule, evaluation, threads and tracking of one training run."""
 
@@ -41,5 +48,7 @@ class RunSettings:
         choices=("auto", "fp32", "bf16"),
     )
     video: bool = hyper(False, "record one deterministic test episode as a GIF artifact at the end (needs libegl1)")
+    resume: str | None = hyper(None, "continue a run: its directory or its MLflow run id")
     mlflow: MlflowSettings = field(default_factory=MlflowSettings)
+    checkpoint: CheckpointSettings = field(default_factory=CheckpointSettings)
     early_stop: EarlyStopSettings = field(default_factory=EarlyStopSettings)

@@ -26,6 +26,9 @@ class Tracker(Protocol):
     def set_tag(self, key: str, value: str) -> None:
         """Set a tag on the run."""
 
+    def logged_steps(self, key: str) -> set[int]:
+        """The steps at which metric ``key`` was logged."""
+
     def end(self, status: str) -> None:
         """Close the run as FINISHED, FAILED or KILLED."""
 
@@ -44,6 +47,10 @@ class NullTracker:
     def set_tag(self, key: str, value: str) -> None:
         """Ignore tags."""
 
+    def logged_steps(self, key: str) -> set[int]:
+        """Nothing is logged."""
+        return set()
+
     def end(self, status: str) -> None:
         """Nothing to close."""
 
@@ -51,11 +58,22 @@ class NullTracker:
 class MlflowTracker:
     """One MLflow run: params, tags, per-epoch metrics and artifacts."""
 
-    def __init__(self, tracking_uri: str, experiment: str, params: Mapping[str, Any], tags: Mapping[str, str]) -> None:
+    def __init__(
+        self,
+        tracking_uri: str,
+        experiment: str,
+        params: Mapping[str, Any],
+        tags: Mapping[str, str],
+        resume_run_id: str | None = None,
+    ) -> None:
+        """Start a new run with ``params`` and ``tags``, or reopen ``resume_run_id`` (its params stay)."""
         import mlflow
 
         self._mlflow = mlflow
         mlflow.set_tracking_uri(tracking_uri)
+        if resume_run_id is not None:
+            self.run_id = mlflow.start_run(run_id=resume_run_id).info.run_id
+            return
         with store_lock(tracking_uri):
             mlflow.set_experiment(experiment)
             self.run_id = mlflow.start_run(tags=dict(tags)).info.run_id
@@ -64,6 +82,10 @@ class MlflowTracker:
         except BaseException:
             self.end("FAILED")
             raise
+
+    def logged_steps(self, key: str) -> set[int]:
+        """The steps at which metric ``key`` was logged in this run."""
+        return {m.step for m in self._mlflow.MlflowClient().get_metric_history(self.run_id, key)}
 
     def log_metrics(self, metrics: Mapping[str, float], step: int) -> None:
         """Record scalar metrics at ``step``."""

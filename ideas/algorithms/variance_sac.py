@@ -65,6 +65,14 @@ class VarianceRange:
         self.low = m * self.low + (1.0 - m) * float(low)
         self.high = m * self.high + (1.0 - m) * float(high)
 
+    def state_dict(self) -> dict[str, float | bool]:
+        """The estimates, for checkpoints."""
+        return {"low": self.low, "high": self.high, "initialised": self.initialised}
+
+    def load_state_dict(self, state: dict[str, float | bool]) -> None:
+        """Restore :meth:`state_dict`."""
+        self.low, self.high, self.initialised = float(state["low"]), float(state["high"]), bool(state["initialised"])
+
     def normalise(self, variance: torch.Tensor) -> torch.Tensor:
         """eq. (9): S = (Var - Var_min) / (Var_max - Var_min) in [0, 1]; 0 when Var ≤ Var_min = Var_max.
 

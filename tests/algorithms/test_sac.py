@@ -28,7 +28,7 @@ def test_soft_target_matches_hand_computation(sac):
 def test_alpha_grows_when_entropy_is_below_target_and_shrinks_above(sac, log_prob, direction, monkeypatch):
     """Target entropy is -dim(A) = -4: log π = 5 means entropy -5 < -4, so α must increase."""
     batch = sac_batch(sac)
-    before = float(sac.temperature.alpha)
+    before = float(sac.temperature.alpha.detach())
 
     def fixed_actor(inputs, deterministic=False):
         actions = torch.zeros(inputs.shape[0], sac.act_dim, requires_grad=True)
@@ -37,14 +37,14 @@ def test_alpha_grows_when_entropy_is_below_target_and_shrinks_above(sac, log_pro
     monkeypatch.setattr(sac, "actor", fixed_actor)
     sac.actor_optimizer = torch.optim.SGD([torch.zeros(1, requires_grad=True)], lr=0.0)
     sac.update_actor_and_temperature(batch)
-    after = float(sac.temperature.alpha)
+    after = float(sac.temperature.alpha.detach())
     assert (after - before) * direction > 0
 
 
 def test_fixed_alpha_stays_fixed():
     agent = make_agent("algorithm.hidden=[16]", "algorithm.learn_alpha=false", "algorithm.alpha=0.3")
     agent.update_actor_and_temperature(sac_batch(agent))
-    assert float(agent.temperature.alpha) == pytest.approx(0.3)
+    assert float(agent.temperature.alpha.detach()) == pytest.approx(0.3)
 
 
 def test_polyak_averaging_moves_targets_by_tau(sac):
