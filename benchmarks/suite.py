@@ -150,25 +150,33 @@ def sb3_success(model, env: gym.Env) -> float:
 
 # ---------------------------------------------------------------- rows 3 and 4: env speed, buffer memory
 def env_rates(name: str, steps: int) -> tuple[float, float]:
-    """Env steps per second through the factory (random actions) and the bare ``mj_step`` × substeps ceiling."""
+    """Env steps per second through the factory (random actions) and the bare physics ceiling: the same
+    rollout's time spent inside ``mujoco.mj_step`` (× substeps) alone."""
     spec = spec_from_overrides([f"env={name}"])
     env = make_env(spec.env_name, spec.env_params)
-    env.reset(seed=0)
+    horizon = entry(name).horizon(spec.env_params)
     actions = [env.action_space.sample() for _ in range(steps)]
-    horizon = spec.env_params.max_episode_steps
-    start = time.perf_counter()
-    for i, action in enumerate(actions):
-        env.step(action)
-        if (i + 1) % horizon == 0:
-            env.reset()
-    env_rate = steps / (time.perf_counter() - start)
-    model, data = env.unwrapped.model, env.unwrapped.data
-    substeps = env.unwrapped.n_substeps if hasattr(env.unwrapped, "n_substeps") else env.unwrapped.frame_skip
-    start = time.perf_counter()
-    for _ in range(steps):
-        mujoco.mj_step(model, data, nstep=substeps)
-    ceiling = steps / (time.perf_counter() - start)
-    return env_rate, ceiling
+    env.reset(seed=0)
+    physics = 0.0
+    original = mujoco.mj_step
+
+    def timed_mj_step(*args: object, **kwargs: object) -> None:
+        nonlocal physics
+        start = time.perf_counter()
+        original(*args, **kwargs)
+        physics += time.perf_counter() - start
+
+    mujoco.mj_step = timed_mj_step
+    try:
+        start = time.perf_counter()
+        for i, action in enumerate(actions):
+            env.step(action)
+            if (i + 1) % horizon == 0:
+                env.reset()
+        total = time.perf_counter() - start
+    finally:
+        mujoco.mj_step = original
+    return steps / total, steps / physics
 
 
 def buffer_bytes_per_transition(name: str) -> float:

@@ -49,16 +49,24 @@ def load_training(path: Path) -> dict[str, Any]:
     try:
         state = load(path)
     except Exception as exc:  # truncated archive, foreign pickle, refused global: all the same to the user
-        reason = str(exc).splitlines()[0][:120] if str(exc) else type(exc).__name__
+        reason = _first_line(exc)
         raise ConfigError(f"resume: {path} is not a readable checkpoint ({reason}); it may be truncated") from None
     if not isinstance(state, dict) or state.get("format") != FORMAT:
         raise ConfigError(f"resume: {path} is not an ideas training checkpoint (format {FORMAT} expected)")
     return state
 
 
+def _first_line(exc: Exception) -> str:
+    lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
+    unpickler = [line for line in lines if line.startswith("WeightsUnpickler error")]
+    return (unpickler or lines or [type(exc).__name__])[0][:160]
+
+
 def _to_tensors(obj: Any) -> Any:
     if isinstance(obj, np.ndarray):
         return torch.from_numpy(np.ascontiguousarray(obj))
+    if isinstance(obj, np.generic):
+        return obj.item()
     if isinstance(obj, dict):
         return {k: _to_tensors(v) for k, v in obj.items()}
     if isinstance(obj, list | tuple):

@@ -8,6 +8,7 @@ import time
 
 from mlflow.tracking import MlflowClient
 
+from ideas.checkpoint import load_training
 from tests.conftest import ROOT, TINY, TRAIN, experiment_id, learn_quietly, make_agent, tracking_uri
 
 
@@ -59,3 +60,5 @@ def test_ctrl_c_ends_the_run_killed_with_exit_code_130(tmp_path):
     assert proc.wait(timeout=60) == 130
     (run,) = MlflowClient(tracking_uri(tmp_path)).search_runs(experiment_ids=[experiment_id(tmp_path)])
     assert run.info.status == "KILLED"
+    (checkpoint,) = tmp_path.glob("outputs/*/*/checkpoint.pt")
+    assert load_training(checkpoint)["training"]["loop"]["epoch"] >= 1

@@ -23,3 +23,13 @@ class FailOnRankZero(FailOnRankOne):
     """The same failure in a single-worker run."""
 
     failing_rank = 0
+
+
+class NanInSecondEpoch(SAC):
+    """SAC whose critic loss turns NaN in the second epoch."""
+
+    def train(self, batch: Batch) -> dict[str, torch.Tensor]:
+        metrics = super().train(batch)
+        if self.epoch >= 1:
+            metrics["critic_loss"] = torch.tensor(float("nan"))
+        return metrics

@@ -1,0 +1,142 @@
+"""Checkpoints and resume: atomic, code-free files; a killed run resumed equals an uninterrupted one."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+import torch
+from mlflow.tracking import MlflowClient
+
+from ideas.checkpoint import load_training, save_training
+from ideas.hyperparameters import ConfigError
+from tests.conftest import ROOT, TRAIN, experiment_id, run_train, tracking_uri
+
+RUN = (
+    "n_epochs=4",
+    "epoch_steps=100",
+    "eval_episodes=2",
+    "algorithm.hidden=[32,32]",
+    "algorithm.batch_size=32",
+    "algorithm.updates_per_step=0.4",
+    "seed=3",
+)
+
+
+def metrics_by_key(uri, run_id, keys):
+    client = MlflowClient(uri)
+    return {k: [(m.step, m.value) for m in client.get_metric_history(run_id, k)] for k in keys}
+
+
+def only_run(tmp_path):
+    (run,) = MlflowClient(tracking_uri(tmp_path)).search_runs(experiment_ids=[experiment_id(tmp_path)])
+    return run
+
+
+def test_checkpoint_round_trip_and_bad_files(tmp_path):
+    path = tmp_path / "checkpoint.pt"
+    save_training({"training": {"w": torch.ones(3)}, "n": 2**70}, path)
+    state = load_training(path)
+    assert state["n"] == 2**70 and torch.equal(state["training"]["w"], torch.ones(3))
+    truncated = tmp_path / "truncated.pt"
+    truncated.write_bytes(path.read_bytes()[:100])
+    foreign = tmp_path / "foreign.pt"
+    torch.save({"something": "else"}, foreign)
+    pickled_code = tmp_path / "code.pt"
+    pickled_code.write_bytes(b"cos\nsystem\n(S'echo owned'\ntR.")
+    for bad, words in (
+        (truncated, "not a readable checkpoint"),
+        (foreign, "not an ideas training checkpoint"),
+        (pickled_code, "not a readable checkpoint"),
+        (tmp_path / "missing.pt", "no checkpoint"),
+    ):
+        with pytest.raises(ConfigError) as info:
+            load_training(bad)
+        assert words in str(info.value) and "\n" not in str(info.value)
+    assert not list(tmp_path.glob("*.tmp"))
+
+
+def test_killed_run_resumed_equals_uninterrupted_run(tmp_path):
+    straight, killed = tmp_path / "straight", tmp_path / "killed"
+    straight.mkdir()
+    killed.mkdir()
+    assert run_train(straight, *RUN).returncode == 0
+
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    cmd = [
+        sys.executable,
+        str(TRAIN),
+        *RUN,
+        f"mlflow.tracking_uri={tracking_uri(killed)}",
+        f"hydra.run.dir={killed / 'out'}",
+    ]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=killed, env=env)
+    for line in iter(proc.stdout.readline, ""):
+        if "epoch 2:" in line:
+            break
+    time.sleep(0.7)  # into epoch 3
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert only_run(killed).info.status == "RUNNING"
+
+    resumed = run_train(killed, f"resume={killed / 'out'}")
+    assert resumed.returncode == 0, resumed.stderr
+    keys = (
+        "test/success_rate",
+        "test/mean_reward",
+        "train/critic_loss",
+        "train/actor_loss",
+        "train/alpha",
+        "time/env_steps",
+        "time/epoch",
+    )
+    a, b = only_run(straight), only_run(killed)
+    assert b.info.status == "FINISHED"
+    expected = metrics_by_key(tracking_uri(straight), a.info.run_id, keys)
+    assert metrics_by_key(tracking_uri(killed), b.info.run_id, keys) == expected
+    assert [s for s, _ in expected["time/epoch"]] == [100, 200, 300, 400]
+
+
+def test_resume_by_run_id_extends_and_refuses_changes(tmp_path):
+    assert run_train(tmp_path, *RUN[:1], "n_epochs=2", *RUN[1:]).returncode == 0
+    run_id = only_run(tmp_path).info.run_id
+    refused = run_train(tmp_path, f"resume={run_id}", "seed=9", timeout=60)
+    assert refused.returncode == 2
+    assert refused.stderr.strip().splitlines()[-1].startswith("error: resume: seed=9 would change the experiment")
+    extended = run_train(tmp_path, f"resume={run_id}", "n_epochs=3")
+    assert extended.returncode == 0, extended.stderr
+    history = MlflowClient(tracking_uri(tmp_path)).get_metric_history(run_id, "time/epoch")
+    assert [m.step for m in history] == [100, 200, 300]
+
+
+def test_missing_or_corrupt_resume_target_is_one_line(tmp_path):
+    (tmp_path / "run").mkdir()
+    (tmp_path / "run" / "checkpoint.pt").write_text("not a checkpoint")
+    for target, words in (
+        (tmp_path / "nowhere", "neither a run directory nor a run id"),
+        (tmp_path / "run", "is not a readable checkpoint"),
+    ):
+        result = run_train(tmp_path, f"resume={target}", timeout=60)
+        assert result.returncode == 2
+        errors = [line for line in result.stderr.splitlines() if line.startswith("error:")]
+        assert len(errors) == 1 and words in errors[0], result.stderr
+
+
+def test_nan_loss_stops_with_the_epoch_and_keeps_the_last_good_checkpoint(tmp_path):
+    plugin = "algorithm.plugin=tests.mpi_programs.failing_plugin:NanInSecondEpoch"
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    cmd = [
+        sys.executable,
+        str(TRAIN),
+        plugin,
+        *RUN,
+        f"mlflow.tracking_uri={tracking_uri(tmp_path)}",
+        f"hydra.run.dir={tmp_path / 'out'}",
+    ]
+    result = subprocess.run(cmd, capture_output=True, text=True, timeout=120, cwd=tmp_path, env=env)
+    assert result.returncode != 0
+    assert "training diverged in epoch 2: train/critic_loss is not finite" in result.stderr
+    assert only_run(tmp_path).info.status == "FAILED"
+    assert load_training(tmp_path / "out" / "checkpoint.pt")["training"]["loop"]["epoch"] == 1
