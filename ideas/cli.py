@@ -32,6 +32,7 @@ def run_job(cfg: DictConfig) -> int:
             output_dir = Path(resumed["run_dir"])
         spec = load_spec(container)
         check_writable(output_dir)
+        check_tracking(spec.run.mlflow.tracking_uri)
     except (ConfigError, OmegaConfBaseException) as exc:
         message = str(exc).splitlines()[0]
         if mpi.is_root():
@@ -48,6 +49,16 @@ def run_job(cfg: DictConfig) -> int:
     from ideas.runner import execute
 
     return execute(spec, container, output_dir, resumed)
+
+
+def check_tracking(uri: str) -> None:
+    """Raise ConfigError if runs cannot be recorded at ``uri`` (checked on rank 0 only)."""
+    from ideas.hyperparameters import ConfigError
+    from ideas.tracking import tracking_uri_problem
+
+    problem = tracking_uri_problem(uri) if mpi.is_root() else None
+    if problem:
+        raise ConfigError(problem)
 
 
 def check_writable(directory: Path) -> None:
@@ -97,7 +108,7 @@ def output_dir_problem(argv: list[str]) -> str | None:
     existing = target.absolute()
     while not existing.exists() and existing != existing.parent:
         existing = existing.parent
-    if os.access(existing, os.W_OK):
+    if existing.is_dir() and os.access(existing, os.W_OK):
         return None
     return (
         f"output directory {target} cannot be created ({existing} is not writable); choose one with hydra.run.dir=<dir>"

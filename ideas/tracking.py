@@ -6,6 +6,7 @@
 from __future__ import annotations
 
 import fcntl
+import os
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
@@ -103,6 +104,43 @@ class MlflowTracker:
         """Close the run with ``status``."""
         if self._mlflow.active_run() is not None:
             self._mlflow.end_run(status=status)
+
+
+def tracking_uri_problem(uri: str) -> str | None:
+    """One line if runs cannot be recorded at ``uri`` (malformed, unwritable, unreachable), else None."""
+    fix = "set mlflow.tracking_uri to sqlite:///<file>, file:<folder> or http(s)://<server>"
+    scheme, sep, rest = uri.partition(":")
+    if not sep or scheme not in ("sqlite", "file", "http", "https", "databricks"):
+        return f"mlflow.tracking_uri={uri} is not a tracking URI MLflow knows; {fix}"
+    if scheme == "sqlite":
+        if not rest.startswith("///") or len(rest) <= 3:
+            return f"mlflow.tracking_uri={uri} is malformed (expected sqlite:///<path of the .db file>); {fix}"
+        return _unwritable(Path(rest[3:]).parent, uri, fix)
+    if scheme == "file":
+        return _unwritable(Path(rest.removeprefix("//")), uri, fix)
+    if scheme in ("http", "https"):
+        return _unreachable(uri, fix)
+    return None
+
+
+def _unwritable(folder: Path, uri: str, fix: str) -> str | None:
+    existing = folder.absolute()
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if existing.is_dir() and os.access(existing, os.W_OK):
+        return None
+    return f"mlflow.tracking_uri={uri}: {existing} is not a writable folder; {fix}"
+
+
+def _unreachable(uri: str, fix: str) -> str | None:
+    import urllib.error
+    import urllib.request
+
+    try:
+        urllib.request.urlopen(uri.rstrip("/") + "/health", timeout=5).close()
+    except (urllib.error.URLError, OSError, ValueError) as exc:
+        return f"mlflow.tracking_uri={uri} is unreachable ({getattr(exc, 'reason', exc)}); start the server or {fix}"
+    return None
 
 
 @contextmanager

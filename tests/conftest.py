@@ -45,13 +45,9 @@ def learn_quietly(agent: Framework) -> list[dict[str, float]]:
 def run_train(tmp_path: Path, *args: str, timeout: float = 300, cwd: Path | None = None) -> subprocess.CompletedProcess:
     """Run ``experiment/train.py`` with a temporary MLflow store and output directory."""
     env = dict(os.environ, PYTHONUNBUFFERED="1")
-    cmd = [
-        sys.executable,
-        str(TRAIN),
-        f"mlflow.tracking_uri={tracking_uri(tmp_path)}",
-        f"hydra.run.dir={tmp_path / 'out'}",
-        *args,
-    ]
+    defaults = [f"mlflow.tracking_uri={tracking_uri(tmp_path)}", f"hydra.run.dir={tmp_path / 'out'}"]
+    given = {a.split("=", 1)[0] for a in args}
+    cmd = [sys.executable, str(TRAIN), *(d for d in defaults if d.split("=", 1)[0] not in given), *args]
     return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, cwd=cwd or tmp_path, env=env)
 
 

@@ -21,14 +21,26 @@ from tests.conftest import experiment_id, run_train, tracking_uri
         ("algorithm.n_critics=abc", "error: algorithm.n_critics=abc has the wrong type"),
         ("epoch_steps=75", "error: epoch_steps=75 must be a multiple of the episode length"),
         ("algorithm.buffer_size=100", "error: algorithm.batch_size=256 exceeds algorithm.buffer_size=100"),
+        ("algorithm.tau=0", "error: algorithm.tau=0.0 is out of range: expected a float in (0, 1]"),
+        ("seed=-1", "error: seed=-1 is out of range"),
+        ("epoch_steps=-50", "error: epoch_steps=-50 is out of range"),
+        ("algorithm.her_k=-1", "error: algorithm.her_k=-1 is out of range"),
+        ("early_stop.success_rate=2", "error: early_stop.success_rate=2.0 is out of range"),
+        ("mlflow.tracking_uri=foo://bar", "error: mlflow.tracking_uri=foo://bar is not a tracking URI MLflow knows"),
+        ("mlflow.tracking_uri=sqlite:/x.db", "error: mlflow.tracking_uri=sqlite:/x.db is malformed"),
+        ("mlflow.tracking_uri=http://127.0.0.1:9", "error: mlflow.tracking_uri=http://127.0.0.1:9 is unreachable"),
+        ("mlflow.tracking_uri=sqlite:///{tmp}/blocker/m.db", "error: mlflow.tracking_uri=sqlite:///{tmp}/blocker/m.db:"),
+        ("hydra.run.dir={tmp}/blocker/out", "error: output directory {tmp}/blocker/out cannot be created"),
     ],
 )
 def test_bad_input_exits_with_one_line_and_no_run(tmp_path, override, expected):
+    (tmp_path / "blocker").write_text("a file where a folder would have to be")
+    override, expected = override.format(tmp=tmp_path), expected.format(tmp=tmp_path)
     result = run_train(tmp_path, override, timeout=60)
     assert result.returncode != 0
     lines = [line for line in result.stderr.strip().splitlines() if line.startswith("error:")]
     assert len(lines) == 1 and lines[0].startswith(expected), result.stderr
-    assert not (tmp_path / "mlflow.db").exists()
+    assert not (tmp_path / "mlflow.db").exists()  # no MLflow run was created, so none is left RUNNING
 
 
 def test_help_lists_the_config_groups(tmp_path):
