@@ -2,17 +2,37 @@
 # four critics each, λ ∈ {0.05, 0.1, 0.2, 0.5}, both TD targets (eq. 10 and eq. 11), five seeds.
 #   python experiments/run_study.py curious_sac --env FetchReach
 #   python experiments/report.py curious_sac
+# BlockStack and AntReach cost 10-100x more per useful step; on a 2-core machine they run a subset
+# (SAC against eq. 10 with λ = 0.2, three seeds) on the budget one session allows.
 name: curious_sac
 seeds: [1, 2, 3, 4, 5]
 threshold: 0.9              # the report's "env steps to 0.9 test success"
 common:
-  eval_episodes: 20
   algorithm.n_critics: 4
 environments:
   FetchReach:
     n_epochs: 10
-    epoch_steps: 300        # 3,000 env steps, evaluated every 300
-    env.max_episode_steps: 50
+    epoch_steps: 200        # 2,000 env steps, evaluated every 200
+    eval_episodes: 20
+  BlockStack:
+    env.n_blocks: 1
+    env.gripper_goal: above
+    n_epochs: 12
+    epoch_steps: 2500       # 30,000 env steps
+    eval_episodes: 10
+    algorithm.updates_per_step: 0.5
+    configurations: [sac, eq10-lam0.2]
+    seeds: [1, 2, 3]
+  AntReach:                 # an easier variant: start and goal within ±2 m, at least 1 m apart
+    env.goal_range: 2.0
+    env.start_range: 2.0
+    env.min_start_distance: 1.0
+    n_epochs: 10
+    epoch_steps: 2500       # 25,000 env steps
+    eval_episodes: 4
+    algorithm.updates_per_step: 0.5
+    configurations: [sac, eq10-lam0.2]
+    seeds: [1, 2, 3]
 configurations:
   sac:            {algorithm: sac}
   eq10-lam0.05:   {algorithm: variance_sac, algorithm.target: eq10, algorithm.lam: 0.05}

@@ -29,7 +29,10 @@ from tests.conftest import experiment_id, run_train, tracking_uri
         ("mlflow.tracking_uri=foo://bar", "error: mlflow.tracking_uri=foo://bar is not a tracking URI MLflow knows"),
         ("mlflow.tracking_uri=sqlite:/x.db", "error: mlflow.tracking_uri=sqlite:/x.db is malformed"),
         ("mlflow.tracking_uri=http://127.0.0.1:9", "error: mlflow.tracking_uri=http://127.0.0.1:9 is unreachable"),
-        ("mlflow.tracking_uri=sqlite:///{tmp}/blocker/m.db", "error: mlflow.tracking_uri=sqlite:///{tmp}/blocker/m.db:"),
+        (
+            "mlflow.tracking_uri=sqlite:///{tmp}/blocker/m.db",
+            "error: mlflow.tracking_uri=sqlite:///{tmp}/blocker/m.db:",
+        ),
         ("hydra.run.dir={tmp}/blocker/out", "error: output directory {tmp}/blocker/out cannot be created"),
     ],
 )

@@ -13,10 +13,13 @@ from ideas.hyperparameters import ConfigError
 
 @dataclass(frozen=True)
 class Environment:
-    """One environment of a study: its overrides and its budget."""
+    """One environment of a study: its overrides (budget included) and, optionally, a subset of the
+    study's configurations and seeds to run on it (for environments too expensive for the full grid)."""
 
     name: str
     overrides: dict[str, Any]
+    configurations: tuple[str, ...] | None = None
+    seeds: tuple[int, ...] | None = None
 
 
 @dataclass(frozen=True)
@@ -38,6 +41,15 @@ class Study:
     common: dict[str, Any]
     environments: dict[str, Environment]
     configurations: dict[str, dict[str, Any]]
+
+    def seeds_for(self, env: str) -> tuple[int, ...]:
+        """The seeds asked for on ``env``."""
+        return self.environments[env].seeds or self.seeds
+
+    def configurations_for(self, env: str) -> list[str]:
+        """The configuration labels asked for on ``env``, in declaration order."""
+        subset = self.environments[env].configurations
+        return [c for c in self.configurations if subset is None or c in subset]
 
     def overrides(self, env: str, config: str) -> dict[str, Any]:
         """All overrides of the runs of ``config`` on ``env``, except the seed."""
@@ -64,12 +76,19 @@ def load_study(path: Path) -> Study:
     seeds = raw["seeds"]
     if not (isinstance(seeds, list) and seeds and all(isinstance(s, int) and s >= 0 for s in seeds)):
         raise ConfigError(f"study {path}: 'seeds' must be a non-empty list of non-negative integers")
+    configurations = {label: dict(o or {}) for label, o in raw["configurations"].items()}
     envs = {}
     for name, overrides in raw["environments"].items():
         overrides = dict(overrides or {})
         overrides.setdefault("env", name)
-        envs[name] = Environment(name, overrides)
-    configurations = {label: dict(o or {}) for label, o in raw["configurations"].items()}
+        subset = overrides.pop("configurations", None)
+        env_seeds = overrides.pop("seeds", None)
+        unknown = [c for c in subset or () if c not in configurations]
+        if unknown:
+            raise ConfigError(f"study {path}: environment {name} names unknown configuration '{unknown[0]}'")
+        envs[name] = Environment(
+            name, overrides, tuple(subset) if subset else None, tuple(env_seeds) if env_seeds else None
+        )
     for label, overrides in configurations.items():
         if "algorithm" not in overrides:
             raise ConfigError(f"study {path}: configuration '{label}' names no algorithm")

@@ -30,11 +30,12 @@ def finished_runs(study: Study, tracking_uri: str) -> list[Any]:
 def runs_of(runs: list[Any], study: Study, env: str, config: str) -> dict[int, Any]:
     """Seed -> run for the finished runs of ``config`` on ``env`` (the latest one if a seed ran twice)."""
     overrides = study.overrides(env, config)
+    seeds = study.seeds_for(env)
     found: dict[int, Any] = {}
     for run in sorted(runs, key=lambda r: r.info.start_time):
         params = run.data.params
         seed = int(params["seed"])
-        if seed in study.seeds and matches(params, overrides):
+        if seed in seeds and matches(params, overrides):
             found[seed] = run
     return found
 
@@ -44,9 +45,9 @@ def plan(study: Study, envs: list[str], tracking_uri: str) -> list[tuple[str, st
     runs = finished_runs(study, tracking_uri)
     todo = []
     for env in envs:
-        for config in study.configurations:
+        for config in study.configurations_for(env):
             done = runs_of(runs, study, env, config)
-            missing = [s for s in study.seeds if s not in done]
+            missing = [s for s in study.seeds_for(env) if s not in done]
             if missing:
                 todo.append((env, config, missing))
     return todo

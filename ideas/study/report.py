@@ -48,7 +48,7 @@ def collect(study: Study, env: str, tracking_uri: str) -> dict[str, ConfigResult
     client = MlflowClient(tracking_uri)
     runs = finished_runs(study, tracking_uri)
     results = {}
-    for label in study.configurations:
+    for label in study.configurations_for(env):
         by_seed = runs_of(runs, study, env, label)
         if not by_seed:
             continue
@@ -101,7 +101,7 @@ def plot_curves(study: Study, env: str, results: dict[str, ConfigResult], path: 
     return path
 
 
-def summary_table(study: Study, results: dict[str, ConfigResult], rng: np.random.Generator) -> str:
+def summary_table(study: Study, env: str, results: dict[str, ConfigResult], rng: np.random.Generator) -> str:
     """Markdown table: seeds found, final success IQM [95% CI], env steps to the threshold IQM [95% CI]."""
     t = study.threshold
     lines = [
@@ -109,10 +109,11 @@ def summary_table(study: Study, results: dict[str, ConfigResult], rng: np.random
         f"| seeds reaching {t:g} |",
         "|---|---|---|---|---|",
     ]
-    for label in study.configurations:
+    asked = len(study.seeds_for(env))
+    for label in study.configurations_for(env):
         result = results.get(label)
         n_found = len(result.seeds) if result else 0
-        seeds = f"{n_found}/{len(study.seeds)}" + ("" if n_found == len(study.seeds) else " ⚠ incomplete")
+        seeds = f"{n_found}/{asked}" + ("" if n_found == asked else " ⚠ incomplete")
         if result is None:
             lines.append(f"| {label} | {seeds} | – | – | – |")
             continue
@@ -135,18 +136,19 @@ def write_report(study: Study, tracking_uri: str, out_dir: Path, log_to_mlflow: 
     """
     out_dir.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(0)
-    seeds = ", ".join(map(str, study.seeds))
-    sections = [f"# {study.name}: results\n", f"Seeds asked: {len(study.seeds)} ({seeds}).\n"]
+    sections = [f"# {study.name}: results\n"]
     figures = []
     for env in study.environments:
         results = collect(study, env, tracking_uri)
-        sections.append(f"## {env}\n")
+        seeds = ", ".join(map(str, study.seeds_for(env)))
+        settings = ", ".join(f"`{k}={v}`" for k, v in (study.common | study.environments[env].overrides).items())
+        sections.append(f"## {env}\n\nSeeds asked: {seeds}. Settings: {settings}.\n")
         if not results:
             sections.append("No finished runs.\n")
             continue
         figure = plot_curves(study, env, results, out_dir / f"{env}_learning_curves.png", rng)
         figures.append(figure)
-        sections += [f"![{env}]({figure.name})\n", summary_table(study, results, rng) + "\n"]
+        sections += [f"![{env}]({figure.name})\n", summary_table(study, env, results, rng) + "\n"]
     tables = out_dir / "tables.md"
     tables.write_text("\n".join(sections))
     if log_to_mlflow:

@@ -98,3 +98,14 @@ def test_declared_study_of_the_paper_loads():
     lams = {c.get("algorithm.lam") for c in study.configurations.values()}
     assert {0.05, 0.1, 0.2, 0.5} <= lams
     assert {c.get("algorithm.target") for c in study.configurations.values()} >= {"eq10", "eq11"}
+
+
+def test_environments_can_ask_for_a_subset_of_configurations_and_seeds(tmp_path):
+    declaration = dict(STUDY, environments={"FetchReach": {"configurations": ["slow"], "seeds": [7], "n_epochs": 1}})
+    path = tmp_path / "subset.yaml"
+    path.write_text(yaml.safe_dump(declaration))
+    study = load_study(path)
+    assert study.configurations_for("FetchReach") == ["slow"]
+    assert study.seeds_for("FetchReach") == (7,)
+    assert "configurations" not in study.overrides("FetchReach", "slow")
+    assert plan(study, ["FetchReach"], f"sqlite:///{tmp_path / 'm.db'}") == [("FetchReach", "slow", [7])]
