@@ -21,6 +21,22 @@ from tests.conftest import experiment_id, run_train, tracking_uri
         ("algorithm.n_critics=abc", "error: algorithm.n_critics=abc has the wrong type"),
         ("epoch_steps=75", "error: epoch_steps=75 must be a multiple of the episode length"),
         ("algorithm.buffer_size=100", "error: algorithm.batch_size=256 exceeds algorithm.buffer_size=100"),
+        (
+            "algorithm=variance_sac algorithm.lam=1.5",
+            "error: algorithm.lam=1.5 is out of range: expected a float in [0, 1]",
+        ),
+        (
+            "algorithm=variance_sac algorithm.lam=-0.1",
+            "error: algorithm.lam=-0.1 is out of range: expected a float in [0, 1]",
+        ),
+        (
+            "algorithm=variance_sac algorithm.target=foo",
+            "error: algorithm.target=foo is not allowed: expected one of eq10 | eq11",
+        ),
+        (
+            "algorithm=variance_sac algorithm.n_critics=1",
+            "error: algorithm.n_critics=1 is out of range: expected an integer in [2, inf]",
+        ),
         ("algorithm.tau=0", "error: algorithm.tau=0.0 is out of range: expected a float in (0, 1]"),
         ("seed=-1", "error: seed=-1 is out of range"),
         ("epoch_steps=-50", "error: epoch_steps=-50 is out of range"),
@@ -39,7 +55,7 @@ from tests.conftest import experiment_id, run_train, tracking_uri
 def test_bad_input_exits_with_one_line_and_no_run(tmp_path, override, expected):
     (tmp_path / "blocker").write_text("a file where a folder would have to be")
     override, expected = override.format(tmp=tmp_path), expected.format(tmp=tmp_path)
-    result = run_train(tmp_path, override, timeout=60)
+    result = run_train(tmp_path, *override.split(), timeout=60)
     assert result.returncode != 0
     lines = [line for line in result.stderr.strip().splitlines() if line.startswith("error:")]
     assert len(lines) == 1 and lines[0].startswith(expected), result.stderr
