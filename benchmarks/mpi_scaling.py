@@ -56,7 +56,9 @@ def main() -> None:
                 print(f"workers={workers} seed={seed}: {results[workers][-1]}", flush=True)
     base = statistics.median(r["rate"] for r in results[args.workers[0]])
     lines = [
-        f"MPI scaling on FetchReach, sac defaults, seeds {args.seeds} (medians over seeds)",
+        "## MPI scaling (`python benchmarks/mpi_scaling.py`)",
+        "",
+        f"FetchReach, sac defaults, seeds {args.seeds}, medians over seeds; one torch thread per worker.",
         "",
         "| workers | env steps/s (all workers) | throughput ratio | time to 0.9 success | env steps to 0.9 |",
         "|---|---|---|---|---|",

@@ -258,8 +258,12 @@ def header() -> list[str]:
 
 
 def optimisation_log() -> list[str]:
-    path = ROOT / "benchmarks" / "optimisation_log.md"
-    return ["", *path.read_text().splitlines()] if path.exists() else []
+    """The hand-kept optimisation log and the results other benchmark scripts wrote (benchmarks/results/)."""
+    lines: list[str] = []
+    for path in [ROOT / "benchmarks" / "optimisation_log.md", *sorted((ROOT / "benchmarks" / "results").glob("*.md"))]:
+        if path.exists():
+            lines += ["", *path.read_text().splitlines()]
+    return lines
 
 
 if __name__ == "__main__":
