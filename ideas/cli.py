@@ -33,30 +33,34 @@ def run_job(cfg: DictConfig) -> int:
         spec = load_spec(container)
         check_writable(output_dir)
         check_tracking(spec.run.mlflow.tracking_uri)
+        if spec.run.video:
+            check_video()
     except (ConfigError, OmegaConfBaseException) as exc:
         message = str(exc).splitlines()[0]
         if mpi.is_root():
             print(f"error: {message}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    if spec.run.video:
-        from ideas.rendering import gl_problem
-
-        problem = gl_problem()
-        if problem:
-            if mpi.is_root():
-                print(f"error: {problem}", file=sys.stderr)
-            return EXIT_BAD_INPUT
     from ideas.runner import execute
 
     return execute(spec, container, output_dir, resumed)
 
 
 def check_tracking(uri: str) -> None:
-    """Raise ConfigError if runs cannot be recorded at ``uri`` (checked on rank 0 only)."""
+    """Raise ConfigError if runs cannot be recorded at ``uri`` (rank 0 checks, every rank gets its answer)."""
     from ideas.hyperparameters import ConfigError
     from ideas.tracking import tracking_uri_problem
 
-    problem = tracking_uri_problem(uri) if mpi.is_root() else None
+    problem = mpi.broadcast(tracking_uri_problem(uri) if mpi.is_root() else None)
+    if problem:
+        raise ConfigError(problem)
+
+
+def check_video() -> None:
+    """Raise ConfigError if ``video=true`` cannot render (no headless OpenGL library)."""
+    from ideas.hyperparameters import ConfigError
+    from ideas.rendering import gl_problem
+
+    problem = gl_problem()
     if problem:
         raise ConfigError(problem)
 
