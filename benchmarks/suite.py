@@ -12,6 +12,7 @@ the bare physics ceiling; replay memory per transition; variance_sac's cost over
 from __future__ import annotations
 
 import argparse
+import os
 import platform
 import statistics
 import time
@@ -244,13 +245,25 @@ def main() -> None:
 def header() -> list[str]:
     import stable_baselines3
 
-    cpu = platform.processor() or platform.machine()
+    cpu = (
+        next(
+            (
+                line.split(":", 1)[1].strip()
+                for line in Path("/proc/cpuinfo").read_text().splitlines()
+                if "model name" in line
+            ),
+            platform.machine(),
+        )
+        if Path("/proc/cpuinfo").exists()
+        else platform.machine()
+    )
     return [
         "# Benchmarks",
         "",
         "Written by `python benchmarks/suite.py`; every ratio compares numbers measured in that same run.",
         "",
-        f"- machine: {cpu}, {torch.get_num_threads()} torch thread, Python {platform.python_version()}",
+        f"- machine: {cpu}, {os.cpu_count()} cores, {torch.get_num_threads()} torch thread, "
+        f"Python {platform.python_version()}",
         f"- torch {torch.__version__}, mujoco {mujoco.__version__}, gymnasium {gym.__version__}, "
         f"stable-baselines3 {stable_baselines3.__version__}, numpy {np.__version__}",
         "",
