@@ -45,7 +45,8 @@ def test_checkpoint_round_trip_and_bad_files(tmp_path):
     foreign = tmp_path / "foreign.pt"
     torch.save({"something": "else"}, foreign)
     pickled_code = tmp_path / "code.pt"
-    pickled_code.write_bytes(b"cos\nsystem\n(S'echo owned'\ntR.")
+    marker = tmp_path / "owned"
+    pickled_code.write_bytes(b"cos\nsystem\n(S'touch " + str(marker).encode() + b"'\ntR.")
     for bad, words in (
         (truncated, "not a readable checkpoint"),
         (foreign, "not an ideas training checkpoint"),
@@ -55,7 +56,23 @@ def test_checkpoint_round_trip_and_bad_files(tmp_path):
         with pytest.raises(ConfigError) as info:
             load_training(bad)
         assert words in str(info.value) and "\n" not in str(info.value)
+    assert not marker.exists()  # the payload never ran
     assert not list(tmp_path.glob("*.tmp"))
+
+
+def test_a_crash_while_writing_keeps_the_previous_checkpoint(tmp_path, monkeypatch):
+    path = tmp_path / "checkpoint.pt"
+    save_training({"training": {"epoch": 1}}, path)
+
+    def crash(obj, f, *args, **kwargs):
+        with open(f, "wb") as partial:
+            partial.write(b"half a checkpoint")
+        raise OSError("disk full")
+
+    monkeypatch.setattr(torch, "save", crash)
+    with pytest.raises(OSError):
+        save_training({"training": {"epoch": 2}}, path)
+    assert load_training(path)["training"]["epoch"] == 1
 
 
 def test_killed_run_resumed_equals_uninterrupted_run(tmp_path):
