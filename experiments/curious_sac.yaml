@@ -17,8 +17,8 @@ environments:
   BlockStack:
     env.n_blocks: 1
     env.gripper_goal: above
-    n_epochs: 8
-    epoch_steps: 2500       # 20,000 env steps
+    n_epochs: 6
+    epoch_steps: 2500       # 15,000 env steps
     eval_episodes: 10
     algorithm.updates_per_step: 0.5
     configurations: [sac, eq10-lam0.2]
@@ -27,8 +27,8 @@ environments:
     env.goal_range: 2.0
     env.start_range: 2.0
     env.min_start_distance: 1.0
-    n_epochs: 8
-    epoch_steps: 2500       # 20,000 env steps
+    n_epochs: 6
+    epoch_steps: 2500       # 15,000 env steps
     eval_episodes: 4
     algorithm.updates_per_step: 0.5
     configurations: [sac, eq10-lam0.2]
