@@ -36,6 +36,14 @@ class ConfigResult:
         """(n_seeds,) success rate of the last evaluation."""
         return self.curves[:, -1]
 
+    @property
+    def mean_success(self) -> np.ndarray:
+        """(n_seeds,) success averaged over all evaluations: the area under the evenly spaced learning curve.
+
+        Separates configurations that all end at the same final success but learn at different speeds.
+        """
+        return self.curves.mean(axis=1)
+
     def steps_to(self, threshold: float) -> list[float | None]:
         """Per seed, the env steps at which success first reached ``threshold`` (None: never)."""
         return [steps_to_threshold(self.steps, c, threshold) for c in self.curves]
@@ -102,12 +110,13 @@ def plot_curves(study: Study, env: str, results: dict[str, ConfigResult], path: 
 
 
 def summary_table(study: Study, env: str, results: dict[str, ConfigResult], rng: np.random.Generator) -> str:
-    """Markdown table: seeds found, final success IQM [95% CI], env steps to the threshold IQM [95% CI]."""
+    """Markdown table per configuration, each an IQM [95% CI] over seeds: final success, success averaged over
+    all evaluations, env steps to the threshold (and how many seeds reached it)."""
     t = study.threshold
     lines = [
-        f"| configuration | seeds | final success, IQM [95% CI] | env steps to {t:g}, IQM [95% CI] "
-        f"| seeds reaching {t:g} |",
-        "|---|---|---|---|---|",
+        "| configuration | seeds | final success, IQM [95% CI] | mean success over all evaluations, IQM [95% CI] "
+        f"| env steps to {t:g}, IQM [95% CI] | seeds reaching {t:g} |",
+        "|---|---|---|---|---|---|",
     ]
     asked = len(study.seeds_for(env))
     for label in study.configurations_for(env):
@@ -115,12 +124,13 @@ def summary_table(study: Study, env: str, results: dict[str, ConfigResult], rng:
         n_found = len(result.seeds) if result else 0
         seeds = f"{n_found}/{asked}" + ("" if n_found == asked else " ⚠ incomplete")
         if result is None:
-            lines.append(f"| {label} | {seeds} | – | – | – |")
+            lines.append(f"| {label} | {seeds} | – | – | – | – |")
             continue
         final = _iqm_with_interval(result.final, rng, "{:.2f}")
+        mean_success = _iqm_with_interval(result.mean_success, rng, "{:.2f}")
         reached = [s for s in result.steps_to(t) if s is not None]
         steps = _iqm_with_interval(np.array(reached), rng, "{:,.0f}") if reached else "never"
-        lines.append(f"| {label} | {seeds} | {final} | {steps} | {len(reached)}/{n_found} |")
+        lines.append(f"| {label} | {seeds} | {final} | {mean_success} | {steps} | {len(reached)}/{n_found} |")
     return "\n".join(lines)
 
 
