@@ -3,7 +3,8 @@
 #   python experiments/run_study.py curious_sac --env FetchReach
 #   python experiments/report.py curious_sac
 # BlockStack and AntReach cost 10-100x more per useful step; on a 2-core machine they run a subset
-# (SAC against eq. 10 with λ = 0.2, three seeds) on the budget one session allows.
+# (SAC against eq. 10 with λ = 0.2, three seeds) on the budget one session allows (~10 min per
+# BlockStack run and ~6 min per AntReach run here, fp32, beside a FetchReach run on the other core).
 name: curious_sac
 seeds: [1, 2, 3, 4, 5]
 threshold: 0.9              # the report's "env steps to 0.9 test success"
@@ -27,8 +28,8 @@ environments:
     env.goal_range: 2.0
     env.start_range: 2.0
     env.min_start_distance: 1.0
-    n_epochs: 6
-    epoch_steps: 2500       # 15,000 env steps
+    n_epochs: 4
+    epoch_steps: 2500       # 10,000 env steps (20 episodes of 500 steps)
     eval_episodes: 4
     algorithm.updates_per_step: 0.5
     configurations: [sac, eq10-lam0.2]
