@@ -2,7 +2,8 @@
 
 Writes, per environment, a learning-curve figure (test success vs env steps, mean with a 95% bootstrap band
 per configuration) and a table of final success, success averaged over all evaluations and env steps to
-the threshold (interquartile mean with 95% bootstrap intervals across seeds), and logs them to MLflow as the artifacts of a report run.
+the threshold (interquartile mean with 95% bootstrap intervals across seeds), and logs them to MLflow as
+the artifacts of a report run.
 """
 
 import argparse

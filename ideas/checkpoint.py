@@ -20,11 +20,22 @@ FILENAME = "checkpoint.pt"
 
 
 def save_atomic(state: dict[str, Any], path: Path) -> Path:
-    """Write ``state`` to a temporary file beside ``path``, then rename: a crash never leaves a partial file."""
+    """Write ``state`` to a temporary file beside ``path``, sync it to disk, then rename over ``path``.
+
+    A crash or a full disk during the write leaves the previous file intact and no temporary file behind;
+    the sync before the rename keeps a power loss from leaving a renamed but empty file.
+    """
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
-    torch.save(_to_tensors(state), tmp)
-    os.replace(tmp, path)
+    try:
+        with open(tmp, "wb") as f:
+            torch.save(_to_tensors(state), f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
     return path
 
 

@@ -65,14 +65,14 @@ def test_a_crash_while_writing_keeps_the_previous_checkpoint(tmp_path, monkeypat
     save_training({"training": {"epoch": 1}}, path)
 
     def crash(obj, f, *args, **kwargs):
-        with open(f, "wb") as partial:
-            partial.write(b"half a checkpoint")
+        f.write(b"half a checkpoint")
         raise OSError("disk full")
 
     monkeypatch.setattr(torch, "save", crash)
     with pytest.raises(OSError):
         save_training({"training": {"epoch": 2}}, path)
     assert load_training(path)["training"]["epoch"] == 1
+    assert not list(tmp_path.glob("*.tmp"))
 
 
 def test_killed_run_resumed_equals_uninterrupted_run(tmp_path):
