@@ -34,6 +34,9 @@ environments:
     algorithm.updates_per_step: 0.5
     configurations: [sac, eq10-lam0.2]
     seeds: [1, 2, 3]
+panels:                     # the report's learning-curve panels, SAC in both as the reference
+  "TD target eq. (10)": [sac, eq10-lam0.05, eq10-lam0.1, eq10-lam0.2, eq10-lam0.5]
+  "TD target eq. (11)": [sac, eq11-lam0.05, eq11-lam0.1, eq11-lam0.2, eq11-lam0.5]
 configurations:
   sac:            {algorithm: sac}
   eq10-lam0.05:   {algorithm: variance_sac, algorithm.target: eq10, algorithm.lam: 0.05}

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -33,6 +33,7 @@ class Study:
         common: overrides of every run (e.g. ``eval_episodes``).
         environments: environment name -> overrides, budget included (``n_epochs``, ``epoch_steps``).
         configurations: configuration label -> overrides (``algorithm``, ``algorithm.lam``, ...).
+        panels: figure panel title -> the configurations it shows (empty: one panel with all of them).
     """
 
     name: str
@@ -41,6 +42,7 @@ class Study:
     common: dict[str, Any]
     environments: dict[str, Environment]
     configurations: dict[str, dict[str, Any]]
+    panels: dict[str, tuple[str, ...]] = field(default_factory=dict)
 
     def seeds_for(self, env: str) -> tuple[int, ...]:
         """The seeds asked for on ``env``."""
@@ -92,6 +94,11 @@ def load_study(path: Path) -> Study:
     for label, overrides in configurations.items():
         if "algorithm" not in overrides:
             raise ConfigError(f"study {path}: configuration '{label}' names no algorithm")
+    panels = {str(title): tuple(labels) for title, labels in (raw.get("panels") or {}).items()}
+    for title, labels in panels.items():
+        unknown = [c for c in labels if c not in configurations]
+        if unknown:
+            raise ConfigError(f"study {path}: panel '{title}' names unknown configuration '{unknown[0]}'")
     return Study(
         name=str(raw["name"]),
         seeds=tuple(seeds),
@@ -99,6 +106,7 @@ def load_study(path: Path) -> Study:
         common=dict(raw.get("common") or {}),
         environments=envs,
         configurations=configurations,
+        panels=panels,
     )
 
 

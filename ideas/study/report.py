@@ -84,25 +84,37 @@ def colours(study: Study) -> dict[str, Any]:
 
 
 def plot_curves(study: Study, env: str, results: dict[str, ConfigResult], path: Path, rng: np.random.Generator) -> Path:
-    """Test success vs env steps: mean over seeds with its 95% bootstrap band, per configuration."""
+    """Test success vs env steps: mean over seeds with its 95% bootstrap band, per configuration.
+
+    One panel per entry of ``study.panels`` that shows a configuration no earlier panel showed (one panel with
+    everything if none are declared); a configuration keeps its colour in every panel and figure.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     from matplotlib import pyplot as plt
 
     palette = colours(study)
-    fig, ax = plt.subplots(figsize=(8, 5), dpi=120)
-    for label, result in results.items():
-        mean, low, high = mean_band(result.curves, rng)
-        ax.plot(result.steps, mean, color=palette[label], label=f"{label} (n={len(result.seeds)})", linewidth=1.8)
-        ax.fill_between(result.steps, low, high, color=palette[label], alpha=0.15, linewidth=0)
-    ax.axhline(study.threshold, color="grey", linestyle=":", linewidth=1)
-    ax.set_xlabel("env steps")
-    ax.set_ylabel("test success rate")
-    ax.set_ylim(-0.02, 1.02)
-    ax.set_title(f"{study.name}: {env} (mean, 95% bootstrap band over seeds)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="lower right", ncol=2)
+    panels: dict[str, list[str]] = {}
+    for title, labels in (study.panels or {"": tuple(results)}).items():
+        shown = [c for c in labels if c in results]
+        if set(shown) - {c for drawn in panels.values() for c in drawn}:  # a panel must add a configuration
+            panels[title] = shown
+    fig, axes = plt.subplots(1, len(panels), figsize=(8 * len(panels), 5), dpi=120, sharey=True, squeeze=False)
+    for ax, (title, labels) in zip(axes[0], panels.items(), strict=True):
+        for label in labels:
+            result = results[label]
+            mean, low, high = mean_band(result.curves, rng)
+            ax.plot(result.steps, mean, color=palette[label], label=f"{label} (n={len(result.seeds)})", linewidth=1.8)
+            ax.fill_between(result.steps, low, high, color=palette[label], alpha=0.15, linewidth=0)
+        ax.axhline(study.threshold, color="grey", linestyle=":", linewidth=1)
+        ax.set_xlabel("env steps")
+        ax.set_ylim(-0.02, 1.02)
+        ax.set_title(title)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="lower right", ncol=2)
+    axes[0][0].set_ylabel("test success rate")
+    fig.suptitle(f"{study.name}: {env} (mean, 95% bootstrap band over seeds)")
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)

@@ -6,7 +6,9 @@ import mlflow
 import numpy as np
 import pytest
 import yaml
+from PIL import Image
 
+from ideas.hyperparameters import ConfigError
 from ideas.study.declaration import load_study, matches
 from ideas.study.launch import plan
 from ideas.study.report import collect, write_report
@@ -83,6 +85,19 @@ def test_report_flags_missing_seeds_and_writes_figures(store):
     assert figure.stat().st_size > 10_000
     report_runs = mlflow.search_runs(experiment_names=["synthetic"], filter_string="tags.`ideas.study.report` = 'true'")
     assert len(report_runs) == 1
+
+
+def test_panels_are_drawn_side_by_side_and_must_name_known_configurations(store, tmp_path):
+    _, uri, _ = store
+    declaration = dict(STUDY, panels={"fast only": ["fast"], "both": ["fast", "slow"], "nothing new": ["slow"]})
+    path = tmp_path / "panels.yaml"
+    path.write_text(yaml.safe_dump(declaration, sort_keys=False))
+    tables = write_report(load_study(path), uri, tmp_path / "panels", log_to_mlflow=False)
+    with Image.open(tables.parent / "FetchReach_learning_curves.png") as figure:
+        assert figure.width == 2 * 8 * 120  # two 8-inch panels at 120 dpi; "nothing new" is left out
+    path.write_text(yaml.safe_dump(dict(STUDY, panels={"typo": ["fats"]})))
+    with pytest.raises(ConfigError, match="panel 'typo' names unknown configuration 'fats'"):
+        load_study(path)
 
 
 def test_params_match_overrides_by_value():
