@@ -87,7 +87,8 @@ def plot_curves(study: Study, env: str, results: dict[str, ConfigResult], path: 
     """Test success vs env steps: mean over seeds with its 95% bootstrap band, per configuration.
 
     One panel per entry of ``study.panels`` that shows a configuration no earlier panel showed (one panel with
-    everything if none are declared); a configuration keeps its colour in every panel and figure.
+    everything if none are declared), and a last panel for configurations no declared panel names; a
+    configuration keeps its colour in every panel and figure.
     """
     import matplotlib
 
@@ -100,6 +101,9 @@ def plot_curves(study: Study, env: str, results: dict[str, ConfigResult], path: 
         shown = [c for c in labels if c in results]
         if set(shown) - {c for drawn in panels.values() for c in drawn}:  # a panel must add a configuration
             panels[title] = shown
+    undrawn = [c for c in results if not any(c in drawn for drawn in panels.values())]
+    if undrawn:
+        panels["other configurations"] = undrawn
     fig, axes = plt.subplots(1, len(panels), figsize=(8 * len(panels), 5), dpi=120, sharey=True, squeeze=False)
     for ax, (title, labels) in zip(axes[0], panels.items(), strict=True):
         for label in labels:

@@ -95,6 +95,10 @@ def test_panels_are_drawn_side_by_side_and_must_name_known_configurations(store,
     tables = write_report(load_study(path), uri, tmp_path / "panels", log_to_mlflow=False)
     with Image.open(tables.parent / "FetchReach_learning_curves.png") as figure:
         assert figure.width == 2 * 8 * 120  # two 8-inch panels at 120 dpi; "nothing new" is left out
+    path.write_text(yaml.safe_dump(dict(STUDY, panels={"fast only": ["fast"]})))
+    tables = write_report(load_study(path), uri, tmp_path / "undeclared", log_to_mlflow=False)
+    with Image.open(tables.parent / "FetchReach_learning_curves.png") as figure:
+        assert figure.width == 2 * 8 * 120  # "slow" is in no declared panel: drawn in a panel of its own
     path.write_text(yaml.safe_dump(dict(STUDY, panels={"typo": ["fats"]})))
     with pytest.raises(ConfigError, match="panel 'typo' names unknown configuration 'fats'"):
         load_study(path)
