@@ -41,6 +41,9 @@ class FrameworkHyperparameters:
     her_k: int = hyper(4, "HER 'future' goals per real goal; relabel probability k/(k+1)", low=0)
     updates_per_step: float = hyper(1.0, "gradient steps per env step (per worker)", low=0.0, low_open=True)
     norm_clip: float = hyper(5.0, "normalised observations and goals are clipped to ±norm_clip", low=0.0, low_open=True)
+    random_eps: float = hyper(
+        0.0, "probability that a rollout step takes a uniformly random action instead of the policy's", low=0.0, high=1.0
+    )
 
 
 class Batch(NamedTuple):
@@ -93,7 +96,8 @@ class Framework(abc.ABC):
         self.bf16 = uses_bf16(run.precision, self.device)
         self.rank = mpi.rank()
         self.world_size = mpi.world_size()
-        torch.manual_seed(run.seed)
+        # Every worker draws its own exploration noise; the weights are broadcast from rank 0 in learn().
+        torch.manual_seed(run.seed + RANK_SEED_OFFSET * self.rank)
         self.rng = np.random.default_rng(run.seed + RANK_SEED_OFFSET * self.rank)
         self.env = make_env()
         self.eval_env = make_env()
@@ -201,9 +205,10 @@ class Framework(abc.ABC):
             raise TrainingDiverged(f"training diverged in epoch {self.epoch}: {what} is not finite")
         start = time.perf_counter()
         metrics |= self.evaluate()
-        seconds = self.epoch_seconds + time.perf_counter() - start
+        metrics["time/eval_seconds"] = time.perf_counter() - start
         metrics["time/env_steps"] = float(self.env_steps)
-        metrics["time/steps_per_s"] = n_episodes * self.horizon * self.world_size / seconds
+        # Training throughput: env steps of all workers per second of rollouts and updates (evaluation excluded).
+        metrics["time/steps_per_s"] = n_episodes * self.horizon * self.world_size / self.epoch_seconds
         metrics["time/epoch"] = float(self.epoch)
         self.history.append(metrics)
         self.streak = self.streak + 1 if self._reached_goal(metrics) else 0
@@ -232,7 +237,7 @@ class Framework(abc.ABC):
         self._env_seed = None
         observations, achieved, desired, actions = [obs["observation"]], [obs["achieved_goal"]], [], []
         for _ in range(self.horizon):
-            action = self.policy_action(obs, deterministic=False)
+            action = self.exploration_action(obs)
             desired.append(obs["desired_goal"])
             actions.append(action)
             obs, _, terminated, _, _ = self.env.step(self.to_env_action(action))
@@ -251,7 +256,7 @@ class Framework(abc.ABC):
     def evaluate(self) -> dict[str, float]:
         """Deterministic test episodes on every worker; success is ``info['is_success']`` at the final step.
 
-        Returns the mean success rate and mean episode return over all workers' episodes.
+        Returns the mean success rate and the mean episode return (sum of rewards) over all workers' episodes.
         """
         successes, returns = 0.0, 0.0
         for _ in range(self.run.eval_episodes):
@@ -265,7 +270,7 @@ class Framework(abc.ABC):
             successes += float(info.get("is_success", 0.0))
             returns += total
         sums = mpi.allreduce_sum(np.array([successes, returns, self.run.eval_episodes], np.float64))
-        return {"test/success_rate": sums[0] / sums[2], "test/mean_reward": sums[1] / sums[2]}
+        return {"test/success_rate": sums[0] / sums[2], "test/mean_return": sums[1] / sums[2]}
 
     def sample_batch(self) -> Batch:
         """A relabelled, normalised batch of ``hp.batch_size`` transitions as tensors."""
@@ -287,6 +292,12 @@ class Framework(abc.ABC):
         with torch.no_grad():
             action = self.act(torch.from_numpy(inputs).to(self.device).unsqueeze(0), deterministic)
         return action.squeeze(0).cpu().numpy()
+
+    def exploration_action(self, obs: dict[str, np.ndarray]) -> np.ndarray:
+        """A rollout action: uniformly random in [-1, 1] with probability ``hp.random_eps``, else the policy's sample."""
+        if self.hp.random_eps > 0.0 and self.rng.random() < self.hp.random_eps:
+            return self.rng.uniform(-1.0, 1.0, self.act_dim).astype(np.float32)
+        return self.policy_action(obs, deterministic=False)
 
     def to_env_action(self, action: np.ndarray) -> np.ndarray:
         """Map a policy action in [-1, 1] to the env's action box."""

@@ -82,27 +82,34 @@ def parse(cls: type, values: Mapping[str, Any], prefix: str) -> Any:
         values: key -> value, as composed by Hydra (unknown keys are an error).
         prefix: dotted prefix for messages, e.g. ``"algorithm"``.
 
+    A dataclass may define ``check_together(prefix)`` for conditions between its fields; it raises
+    :class:`ConfigError` naming the key as ``<prefix>.<field>``.
+
     Raises:
-        ConfigError: unknown key, wrong type or value outside its allowed range.
+        ConfigError: unknown key, wrong type, value outside its allowed range, or fields that do not fit together.
     """
     fields = {f.name: f for f in dataclasses.fields(cls)}
     hints = declared_types(cls)
     for key in values:
         if key not in fields:
             known = ", ".join(sorted(fields))
-            raise ConfigError(f"unknown key '{_dotted(prefix, key)}'; known keys: {known}")
+            raise ConfigError(f"unknown key '{dotted(prefix, key)}'; known keys: {known}")
     kwargs = {}
     for name, field in fields.items():
         if name not in values:
             continue
-        key = _dotted(prefix, name)
+        key = dotted(prefix, name)
         if dataclasses.is_dataclass(hints[name]):
             if not isinstance(values[name], Mapping):
                 raise ConfigError(f"{key} must be a group of keys, not {_show(values[name])}")
             kwargs[name] = parse(hints[name], values[name], key)
         else:
             kwargs[name] = _check(field, hints[name], values[name], key)
-    return cls(**kwargs)
+    instance = cls(**kwargs)
+    check_together = getattr(instance, "check_together", None)
+    if check_together is not None:
+        check_together(prefix)
+    return instance
 
 
 def flatten(instance: Any, prefix: str = "") -> dict[str, Any]:
@@ -110,7 +117,7 @@ def flatten(instance: Any, prefix: str = "") -> dict[str, Any]:
     out: dict[str, Any] = {}
     for field in dataclasses.fields(instance):
         value = getattr(instance, field.name)
-        key = _dotted(prefix, field.name)
+        key = dotted(prefix, field.name)
         if dataclasses.is_dataclass(value):
             out |= flatten(value, key)
         else:
@@ -118,7 +125,8 @@ def flatten(instance: Any, prefix: str = "") -> dict[str, Any]:
     return out
 
 
-def _dotted(prefix: str, name: str) -> str:
+def dotted(prefix: str, name: str) -> str:
+    """``prefix.name``, or ``name`` without a prefix: a key as typed on the command line."""
     return f"{prefix}.{name}" if prefix else name
 
 

@@ -100,7 +100,7 @@ def broadcast_tensors(tensors: Iterable[Any]) -> None:
         return
     tensors = list(tensors)
     with torch.no_grad():
-        flat = torch.cat([t.detach().reshape(-1) for t in tensors]).numpy()
+        flat = host_flat(tensors)
         comm.Bcast(flat, root=0)
         _unflatten_into(torch.from_numpy(flat), tensors)
 
@@ -113,7 +113,7 @@ def average_gradients(params: Iterable[Any]) -> None:
     if comm is None or comm.Get_size() == 1:
         return
     params = [p for p in params if p.grad is not None]
-    flat = torch.cat([p.grad.reshape(-1) for p in params]).numpy()
+    flat = host_flat([p.grad for p in params])
     total = np.empty_like(flat)
     from mpi4py import MPI
 
@@ -122,8 +122,18 @@ def average_gradients(params: Iterable[Any]) -> None:
     _unflatten_into(torch.from_numpy(total), [p.grad for p in params])
 
 
+def host_flat(tensors: list[Any]) -> np.ndarray:
+    """The tensors' values concatenated into one new 1-D numpy array in host memory (from any device).
+
+    MPI reduces host buffers, so tensors on a GPU are copied to the host first and back by :func:`_unflatten_into`.
+    """
+    import torch
+
+    return torch.cat([t.detach().reshape(-1).cpu() for t in tensors]).numpy()
+
+
 def _unflatten_into(flat: Any, tensors: list[Any]) -> None:
-    """Copy consecutive slices of the 1-D tensor ``flat`` into ``tensors``, in order."""
+    """Copy consecutive slices of the 1-D host tensor ``flat`` into ``tensors`` (on any device), in order."""
     offset = 0
     for t in tensors:
         n = t.numel()

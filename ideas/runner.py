@@ -35,6 +35,8 @@ EXIT_DIVERGED = 3
 def build_agent(spec: RunSpec) -> Framework:
     """The plugin instance for ``spec``, with its training and evaluation envs."""
     torch.set_num_threads(spec.run.torch_threads)
+    # Trained weights and Adam moments drift into subnormal floats, which run ~2x slower on CPUs.
+    torch.set_flush_denormal(True)
     make = partial(make_env, spec.env_name, spec.env_params)
     return spec.algorithm(make, spec.algorithm_hp, spec.run)
 

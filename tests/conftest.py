@@ -18,6 +18,7 @@ from ideas.tracking import NullTracker
 ROOT = Path(__file__).resolve().parent.parent
 TRAIN = ROOT / "experiment" / "train.py"
 TINY = (
+    "precision=fp32",  # the same numerics on every CPU; bf16 has its own tests
     "n_epochs=2",
     "epoch_steps=50",
     "eval_episodes=1",

@@ -102,7 +102,7 @@ def test_killed_run_resumed_equals_uninterrupted_run(tmp_path):
     assert resumed.returncode == 0, resumed.stderr
     keys = (
         "test/success_rate",
-        "test/mean_reward",
+        "test/mean_return",
         "train/critic_loss",
         "train/actor_loss",
         "train/alpha",

@@ -49,6 +49,9 @@ from tests.conftest import experiment_id, run_train, tracking_uri
             "mlflow.tracking_uri=sqlite:///{tmp}/blocker/m.db",
             "error: mlflow.tracking_uri=sqlite:///{tmp}/blocker/m.db:",
         ),
+        ("env=AntReach env.min_start_distance=50", "error: env.min_start_distance=50 cannot be met"),
+        ("env=AntReach env.goal_range=9", "error: env.goal_range=9.0 is out of range"),
+        ("env=BlockStack env.n_blocks=5", "error: env.n_blocks=5 is out of range"),
         ("hydra.run.dir={tmp}/blocker/out", "error: output directory {tmp}/blocker/out cannot be created"),
     ],
 )
@@ -56,7 +59,7 @@ def test_bad_input_exits_with_one_line_and_no_run(tmp_path, override, expected):
     (tmp_path / "blocker").write_text("a file where a folder would have to be")
     override, expected = override.format(tmp=tmp_path), expected.format(tmp=tmp_path)
     result = run_train(tmp_path, *override.split(), timeout=60)
-    assert result.returncode != 0
+    assert result.returncode == 2
     lines = [line for line in result.stderr.strip().splitlines() if line.startswith("error:")]
     assert len(lines) == 1 and lines[0].startswith(expected), result.stderr
     assert not (tmp_path / "mlflow.db").exists()  # no MLflow run was created, so none is left RUNNING
@@ -85,13 +88,14 @@ def test_mlflow_round_trip(tmp_path, tiny):
     assert params["mpi.world_size"] == "1"
     for key in (
         "test/success_rate",
-        "test/mean_reward",
+        "test/mean_return",
         "train/critic_loss",
         "train/actor_loss",
         "train/alpha",
         "train/q_mean",
         "time/env_steps",
         "time/steps_per_s",
+        "time/eval_seconds",
     ):
         history = client.get_metric_history(run.info.run_id, key)
         assert [m.step for m in history] == [50, 100], key

@@ -6,14 +6,19 @@ import subprocess
 import sys
 import time
 
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
 from mlflow.tracking import MlflowClient
 
 from ideas.checkpoint import load_training
+from ideas.framework import uses_bf16
 from tests.conftest import ROOT, TINY, TRAIN, experiment_id, learn_quietly, make_agent, tracking_uri
 
 
 def without_timing(history):
-    return [{k: v for k, v in m.items() if k != "time/steps_per_s"} for m in history]
+    return [{k: v for k, v in m.items() if k not in ("time/steps_per_s", "time/eval_seconds")} for m in history]
 
 
 def test_same_seed_gives_identical_metrics_and_other_seeds_differ():
@@ -30,11 +35,38 @@ def test_early_stopping_ends_the_run_once_the_threshold_is_reached():
     assert len(history) == 2
 
 
-def test_policy_actions_stay_inside_the_action_box():
+def test_policy_actions_map_onto_an_asymmetric_action_box():
     agent = make_agent(*TINY)
-    episode = agent.collect_episode()
-    assert episode.actions.shape == (50, 4)
-    assert (abs(episode.actions) <= 1.0).all()
+    agent.env.action_space = gym.spaces.Box(np.array([-2.0, 0.0, 1.0, -1.0]), np.array([0.0, 4.0, 3.0, 1.0]))
+    policy = np.array([[-1.0, -1.0, -1.0, -1.0], [1.0, 1.0, 1.0, 1.0], [0.0, 0.5, -0.5, 0.25]])
+    mapped = np.stack([agent.to_env_action(a) for a in policy])
+    np.testing.assert_allclose(mapped, [[-2.0, 0.0, 1.0, -1.0], [0.0, 4.0, 3.0, 1.0], [-1.0, 3.0, 1.5, 0.25]])
+    np.testing.assert_allclose(agent.to_env_action(np.array([1.5, -3.0, 0.0, 0.0])), [0.0, 0.0, 2.0, 0.0])
+
+
+def test_random_eps_mixes_uniform_actions_into_the_rollouts():
+    agent = make_agent(*TINY, "algorithm.random_eps=1.0")
+    with torch.no_grad():
+        for p in agent.actor.parameters():
+            p.zero_()  # the policy's mean is 0 with std 1: samples cluster near 0 after tanh
+    actions = np.concatenate([agent.collect_episode().actions for _ in range(4)])
+    # uniform on [-1, 1]: a quarter of the mass beyond ±0.75, where tanh(N(0, 1)) puts under 6 %
+    assert 0.2 < np.mean(np.abs(actions) > 0.75) < 0.3
+
+
+def test_training_throughput_excludes_evaluation_time(monkeypatch):
+    agent = make_agent(*TINY, "n_epochs=1")
+    evaluate = agent.evaluate
+
+    def slow_evaluation():
+        time.sleep(1.0)
+        return evaluate()
+
+    monkeypatch.setattr(agent, "evaluate", slow_evaluation)
+    (metrics,) = learn_quietly(agent)
+    assert metrics["time/eval_seconds"] >= 1.0
+    # 50 env steps train in well under a second; with the evaluation counted the rate would be below 50/s
+    assert metrics["time/steps_per_s"] > metrics["time/env_steps"] / 1.0
 
 
 def test_a_failing_run_is_marked_failed(tmp_path):
@@ -62,3 +94,32 @@ def test_ctrl_c_ends_the_run_killed_with_exit_code_130(tmp_path):
     assert run.info.status == "KILLED"
     (checkpoint,) = tmp_path.glob("outputs/*/*/checkpoint.pt")
     assert load_training(checkpoint)["training"]["loop"]["epoch"] >= 1
+
+
+NATIVE_BF16 = bool(torch.cpu._is_avx512_bf16_supported())
+WITHOUT_PRECISION = tuple(o for o in TINY if not o.startswith("precision="))
+
+
+def test_precision_auto_follows_the_cpu_and_fp32_never_autocasts():
+    assert uses_bf16("auto", torch.device("cpu")) is NATIVE_BF16
+    assert make_agent(*TINY).bf16 is False
+
+
+@pytest.mark.skipif(not NATIVE_BF16, reason="this CPU has no native bf16 (AVX-512 BF16); bf16 is not used here")
+def test_bf16_updates_run_bf16_matmuls_with_fp32_heads_and_learn():
+    agent = make_agent(*WITHOUT_PRECISION, "precision=bf16")
+    assert agent.bf16
+    batch = sac_like_batch(agent)
+    with torch.autocast("cpu", dtype=torch.bfloat16):
+        hidden = agent.critics.layers[0](torch.cat([batch.inputs, batch.actions], -1))
+        q = agent.critics(batch.inputs, batch.actions)
+        actions, log_prob = agent.actor(batch.inputs)
+    assert hidden.dtype == torch.bfloat16
+    assert q.dtype == log_prob.dtype == actions.dtype == torch.float32
+    history = learn_quietly(agent)
+    assert all(np.isfinite(m["train/critic_loss"]) for m in history)
+
+
+def sac_like_batch(agent):
+    agent._store(agent.collect_episode())
+    return agent.sample_batch()

@@ -8,9 +8,12 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
+import torch
 from mlflow.tracking import MlflowClient
 
+from ideas import mpi
 from tests.conftest import ROOT, TINY, TRAIN, experiment_id, tracking_uri
 
 pytestmark = pytest.mark.mpi
@@ -45,6 +48,30 @@ def test_gradient_average_is_the_mean_of_the_ranks_gradients(tmp_path):
     result = mpiexec(tmp_path, 2, str(ROOT / "tests" / "mpi_programs" / "average_gradients.py"), timeout=60)
     assert result.returncode == 0, result.stderr
     assert "rank 0/2 ok" in result.stdout and "rank 1/2 ok" in result.stdout
+
+
+def test_ranks_share_weights_but_draw_their_own_exploration_noise(tmp_path):
+    result = mpiexec(tmp_path, 2, str(ROOT / "tests" / "mpi_programs" / "exploration_noise.py"), timeout=120)
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert "weights equal, action correlation" in result.stdout
+
+
+def test_reductions_go_through_a_host_copy():
+    tensors = [torch.arange(6.0).view(2, 3), torch.tensor([7.0])]
+    flat = mpi.host_flat(tensors)
+    np.testing.assert_array_equal(flat, [0, 1, 2, 3, 4, 5, 7])
+    flat[:] = 0.0
+    assert float(tensors[0].sum()) == 15.0  # a copy: writing the MPI buffer leaves the tensors alone
+
+
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA device")
+def test_gpu_tensors_round_trip_through_host_memory():
+    tensors = [torch.arange(6.0, device="cuda").view(2, 3), torch.ones(2, device="cuda")]
+    flat = mpi.host_flat(tensors)
+    flat *= 2.0
+    mpi._unflatten_into(torch.from_numpy(flat), tensors)
+    torch.testing.assert_close(tensors[0].cpu(), torch.arange(6.0).view(2, 3) * 2)
+    assert tensors[1].device.type == "cuda"
 
 
 def test_a_failing_rank_stops_the_job_and_fails_the_run(tmp_path):

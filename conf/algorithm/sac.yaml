@@ -15,3 +15,4 @@ buffer_size: 1000000
 her_k: 4
 updates_per_step: 1.0
 norm_clip: 5.0
+random_eps: 0.0       # probability of a uniformly random rollout action (exploration)

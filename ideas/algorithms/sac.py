@@ -110,12 +110,15 @@ class SAC(Framework):
         return rewards + self.hp.gamma * (next_q.min(0).values - alpha * next_log_prob)
 
     def update_critics(self, batch: Batch, target: torch.Tensor) -> dict[str, torch.Tensor]:
-        """Minimise eq. (5), summed over the critics, towards ``target`` (B,)."""
+        """Minimise eq. (5) of every critic towards ``target`` (B,); logs the loss averaged over the critics.
+
+        The optimised loss is the sum over critics, so each critic gets the gradient of its own eq. (5).
+        """
         q = self.critics(batch.inputs, batch.actions)
-        # eq. (5): J_Q = E[(y - Q_i(s, a))²] for each critic i
-        loss = 0.5 * (q - target).pow(2).mean(1).sum()
-        self.optimize(self.critic_optimizer, loss)
-        return {"critic_loss": loss.detach(), "q_mean": q.detach().mean()}
+        # eq. (5): J_Q = E[(y - Q_i(s, a))²] for each critic i, shape (N,)
+        per_critic = 0.5 * (q - target).pow(2).mean(1)
+        self.optimize(self.critic_optimizer, per_critic.sum())
+        return {"critic_loss": per_critic.detach().mean(), "q_mean": q.detach().mean()}
 
     def update_actor_and_temperature(self, batch: Batch) -> dict[str, torch.Tensor]:
         """Minimise eq. (6) for the actor, then move α so the entropy approaches -dim(A)."""

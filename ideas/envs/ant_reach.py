@@ -18,6 +18,9 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 
+from ideas.envs.registry import AntReachParameters
+from ideas.hyperparameters import parse
+
 MODEL = Path(__file__).resolve().parent / "assets" / "ant_reach.xml"
 GOAL_Z = (0.45, 0.55)
 FRAME_SKIP = 5
@@ -38,8 +41,8 @@ class AntReachEnv(MujocoEnv):
         width: int = 480,
         height: int = 480,
     ) -> None:
-        if min_start_distance >= np.sqrt(2.0) * (goal_range + start_range):
-            raise ValueError(f"min_start_distance={min_start_distance} cannot be met with these ranges")
+        settings = {"goal_range": goal_range, "start_range": start_range, "min_start_distance": min_start_distance}
+        parse(AntReachParameters, settings | {"distance_threshold": distance_threshold}, "")
         self.goal_range = goal_range
         self.start_range = start_range
         self.min_start_distance = min_start_distance
@@ -58,6 +61,11 @@ class AntReachEnv(MujocoEnv):
             camera_name="track",
         )
         self._goal_site = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, "goal")
+        legs = np.flatnonzero(self.model.jnt_type == mujoco.mjtJoint.mjJNT_HINGE)
+        self._leg_qpos = self.model.jnt_qposadr[legs]
+        self._leg_range = self.model.jnt_range[legs]
+        # The standing pose: every leg joint at the middle of its range (qpos0 = 0 lies outside the ankles' ranges).
+        self.init_qpos[self._leg_qpos] = self._leg_range.mean(1)
 
     def step(self, action: np.ndarray) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
         """Apply motor commands in [-1, 1] for ``frame_skip`` physics steps."""
@@ -70,7 +78,7 @@ class AntReachEnv(MujocoEnv):
         return obs, reward, False, False, {"is_success": success}
 
     def reset_model(self) -> dict[str, np.ndarray]:
-        """New goal, new start at least ``min_start_distance`` away, small joint noise."""
+        """New goal, new start at least ``min_start_distance`` away, small joint noise (leg joints kept in range)."""
         rng = self.np_random
         goal_xy = rng.uniform(-self.goal_range, self.goal_range, size=2)
         self.goal = np.array([*goal_xy, rng.uniform(*GOAL_Z)])
@@ -80,6 +88,8 @@ class AntReachEnv(MujocoEnv):
         qpos = self.init_qpos + rng.uniform(-0.1, 0.1, size=self.model.nq)
         qpos[:2] = start
         qpos[3:7] = self.init_qpos[3:7]
+        low, high = self._leg_range.T
+        qpos[self._leg_qpos] = np.clip(qpos[self._leg_qpos], low, high)
         qvel = self.init_qvel + 0.1 * rng.standard_normal(self.model.nv)
         self.set_state(qpos, qvel)
         self.model.site_pos[self._goal_site] = self.goal

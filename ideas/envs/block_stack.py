@@ -24,6 +24,9 @@ import mujoco
 import numpy as np
 from gymnasium_robotics.envs.robot_env import MujocoRobotEnv
 
+from ideas.envs.registry import BlockStackParameters
+from ideas.hyperparameters import parse
+
 FETCH_ASSETS = Path(gymnasium_robotics.__file__).resolve().parent / "envs" / "assets"
 TEMPLATE = Path(__file__).resolve().parent / "assets" / "block_stack.xml"
 EDGE = 0.05
@@ -69,10 +72,8 @@ class BlockStackEnv(MujocoRobotEnv):
         width: int = 480,
         height: int = 480,
     ) -> None:
-        if not 1 <= n_blocks <= 4:
-            raise ValueError(f"n_blocks={n_blocks}: BlockStack supports 1 to 4 blocks")
-        if gripper_goal not in ("above", "none"):
-            raise ValueError(f"gripper_goal={gripper_goal}: expected above or none")
+        settings = {"n_blocks": n_blocks, "gripper_goal": gripper_goal, "gripper_height": gripper_height}
+        parse(BlockStackParameters, settings | {"distance_threshold": distance_threshold}, "")
         self.n_blocks = n_blocks
         self.gripper_goal = gripper_goal
         self.gripper_height = gripper_height

@@ -8,7 +8,9 @@ from typing import Any
 
 import gymnasium as gym
 
-from ideas.hyperparameters import ConfigError, hyper
+import math
+
+from ideas.hyperparameters import ConfigError, dotted, hyper
 from ideas.rendering import use_headless_backend
 from ideas.wrappers.finite_check import FiniteCheck
 
@@ -42,6 +44,20 @@ class AntReachParameters:
     min_start_distance: float = hyper(8.0, "the start is resampled until farther than this from the goal (m)", low=0.0)
     distance_threshold: float = hyper(0.4, "success radius around the goal (m)", low=0.0, low_open=True)
     max_episode_steps: int = hyper(500, "steps per episode", low=1)
+
+    def check_together(self, prefix: str) -> None:
+        """The start is resampled until far enough from the goal: that must be possible for every goal.
+
+        The farthest start from a goal at the centre is a corner of the start square, √2·start_range away.
+        """
+        limit = math.sqrt(2.0) * self.start_range
+        if self.min_start_distance >= limit:
+            key = dotted(prefix, "min_start_distance")
+            raise ConfigError(
+                f"{key}={self.min_start_distance:g} cannot be met: it must be below √2·start_range = {limit:.2f} "
+                f"(the farthest a start can be from a goal at the centre); lower it or raise "
+                f"{dotted(prefix, 'start_range')}"
+            )
 
 
 @dataclass(frozen=True)

@@ -56,6 +56,16 @@ def test_polyak_averaging_moves_targets_by_tau(sac):
     torch.testing.assert_close(sac.target_critics.layers[0].weight, torch.full_like(online, 2.0 * 0.05))
 
 
+def test_critic_loss_is_the_mean_of_the_critics_losses(sac, monkeypatch):
+    """Three critics output constant Q = 0, 1, 2 against y = 0: losses ½·0, ½·1, ½·4, mean 5/6."""
+    batch = sac_batch(sac)
+    q = torch.tensor([0.0, 1.0, 2.0]).unsqueeze(1).expand(3, batch.rewards.shape[0]).clone().requires_grad_()
+    monkeypatch.setattr(sac, "critics", lambda inputs, actions: q)
+    monkeypatch.setattr(sac, "optimize", lambda optimizer, loss: None)
+    metrics = sac.update_critics(batch, torch.zeros_like(batch.rewards))
+    assert float(metrics["critic_loss"]) == pytest.approx(5.0 / 6.0)
+
+
 def test_train_reduces_critic_loss_on_a_fixed_batch(sac):
     batch = sac_batch(sac)
     first = float(sac.update_critics(batch, batch.rewards)["critic_loss"])
@@ -69,7 +79,7 @@ def test_short_run_logs_every_metric_once_per_epoch(tiny):
     history = learn_quietly(agent)
     assert len(history) == 2
     for metrics in history:
-        for key in ("test/success_rate", "test/mean_reward", "train/critic_loss", "train/actor_loss", "train/alpha"):
+        for key in ("test/success_rate", "test/mean_return", "train/critic_loss", "train/actor_loss", "train/alpha"):
             assert math.isfinite(metrics[key])
         assert 0.0 <= metrics["test/success_rate"] <= 1.0
     assert [m["time/env_steps"] for m in history] == [50.0, 100.0]

@@ -84,17 +84,25 @@ def test_lambda_zero_eq10_is_the_sac_target():
 
 
 @pytest.mark.parametrize("target", ["eq10", "eq11"])
-def test_curiosity_is_in_unit_interval_for_every_sample(tiny, target):
+def test_curiosity_spreads_over_its_range_during_a_real_run(tiny, target):
+    """S must carry information: over 40 updates of a short run it is neither stuck at 0 nor at 1."""
     agent = make_agent("algorithm=variance_sac", *tiny, f"algorithm.target={target}")
-    agent._store(agent.collect_episode())
-    for _ in range(20):
-        batch = agent.sample_batch()
-        next_q, _ = agent.next_action_values(batch.next_inputs)
-        s = agent.variance_range.normalise(next_q.var(0, correction=0))
-        assert ((s >= 0) & (s <= 1)).all()
-        metrics = agent.train(batch)
-        assert 0.0 <= float(metrics["curiosity_S"]) <= 1.0
+    for _ in range(4):
+        agent._store(agent.collect_episode())
+    normalise, seen = agent.variance_range.normalise, []
+
+    def recording(variance):
+        s = normalise(variance)
+        seen.append(s.detach().clone())
+        return s
+
+    agent.variance_range.normalise = recording
+    for _ in range(40):
+        metrics = agent.train(agent.sample_batch())
         assert float(metrics["var_min"]) <= float(metrics["var_max"])
+    s = torch.cat(seen)
+    assert float(((s > 0.05) & (s < 0.95)).float().mean()) > 0.3
+    assert float(s.std()) > 0.1
 
 
 def test_lambda_zero_reproduces_sac_metrics_exactly(tiny):
@@ -103,6 +111,6 @@ def test_lambda_zero_reproduces_sac_metrics_exactly(tiny):
     curious = learn_quietly(make_agent("algorithm=variance_sac", "algorithm.lam=0.0", "algorithm.target=eq10", *shared))
     for a, b in zip(sac, curious, strict=True):
         for key, value in a.items():
-            if not key.startswith("time/steps_per_s"):
+            if key not in ("time/steps_per_s", "time/eval_seconds"):
                 assert b[key] == value, key
         assert {"train/q_variance", "train/curiosity_S", "train/var_min", "train/var_max"} <= b.keys()

@@ -1,8 +1,10 @@
 """AntReach: start and goal ranges, success radius, observation size."""
 
 import numpy as np
+import pytest
 
 from ideas.envs.ant_reach import AntReachEnv
+from ideas.hyperparameters import ConfigError
 
 
 def test_start_and_goal_respect_their_ranges():
@@ -38,3 +40,22 @@ def test_torso_placed_on_the_goal_succeeds():
     env.set_state(qpos, np.zeros(env.model.nv))
     _, reward, terminated, _, info = env.step(np.zeros(8))
     assert reward == 0.0 and info["is_success"] == 1.0 and not terminated
+
+
+def test_no_reset_leaves_the_ant_on_its_back():
+    """Leg joints start inside their ranges, so the limits do not kick the ant over (6 of 40 flipped before)."""
+    env = AntReachEnv()
+    low, high = env._leg_range.T
+    for seed in range(40):
+        env.reset(seed=seed)
+        legs = env.data.qpos[env._leg_qpos]
+        assert np.all((legs >= low) & (legs <= high)), seed
+        for _ in range(60):
+            env.step(np.zeros(8))
+        _, x, y, _ = env.data.qpos[3:7]
+        assert 1.0 - 2.0 * (x * x + y * y) > 0.5, f"seed {seed}: the torso's up axis points down"
+
+
+def test_impossible_start_distance_is_refused_with_the_key_named():
+    with pytest.raises(ConfigError, match=r"^min_start_distance=50 cannot be met"):
+        AntReachEnv(min_start_distance=50.0)
