@@ -42,7 +42,7 @@ class FrameworkHyperparameters:
     updates_per_step: float = hyper(1.0, "gradient steps per env step (per worker)", low=0.0, low_open=True)
     norm_clip: float = hyper(5.0, "normalised observations and goals are clipped to ±norm_clip", low=0.0, low_open=True)
     random_eps: float = hyper(
-        0.0, "probability that a rollout step takes a uniformly random action instead of the policy's", low=0.0, high=1.0
+        0.0, "probability of a uniformly random rollout action instead of the policy's", low=0.0, high=1.0
     )
 
 
@@ -294,7 +294,7 @@ class Framework(abc.ABC):
         return action.squeeze(0).cpu().numpy()
 
     def exploration_action(self, obs: dict[str, np.ndarray]) -> np.ndarray:
-        """A rollout action: uniformly random in [-1, 1] with probability ``hp.random_eps``, else the policy's sample."""
+        """A rollout action: uniform in [-1, 1] with probability ``hp.random_eps``, else the policy's sample."""
         if self.hp.random_eps > 0.0 and self.rng.random() < self.hp.random_eps:
             return self.rng.uniform(-1.0, 1.0, self.act_dim).astype(np.float32)
         return self.policy_action(obs, deterministic=False)

@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from typing import Any
 
 import gymnasium as gym
-
-import math
 
 from ideas.hyperparameters import ConfigError, dotted, hyper
 from ideas.rendering import use_headless_backend
