@@ -48,6 +48,14 @@ class ConfigResult:
         """Per seed, the env steps at which success first reached ``threshold`` (None: never)."""
         return [steps_to_threshold(self.steps, c, threshold) for c in self.curves]
 
+    def censored_steps_to(self, threshold: float) -> tuple[np.ndarray, int]:
+        """(n_seeds,) env steps to ``threshold``, a seed that never reached it censored at the budget (its last
+        evaluation), and how many seeds were censored. Statistics of these values are lower bounds when any is."""
+        reached = self.steps_to(threshold)
+        budget = float(self.steps[-1])
+        values = np.array([budget if s is None else s for s in reached])
+        return values, sum(s is None for s in reached)
+
 
 def collect(study: Study, env: str, tracking_uri: str) -> dict[str, ConfigResult]:
     """Configuration label -> its finished runs' curves on ``env`` (configurations without runs are left out)."""
@@ -127,11 +135,13 @@ def plot_curves(study: Study, env: str, results: dict[str, ConfigResult], path: 
 
 def summary_table(study: Study, env: str, results: dict[str, ConfigResult], rng: np.random.Generator) -> str:
     """Markdown table per configuration, each an IQM [95% CI] over seeds: final success, success averaged over
-    all evaluations, env steps to the threshold (and how many seeds reached it)."""
+    all evaluations, env steps to the threshold (seeds that never reached it censored at the budget and the
+    value marked ≥), and how many seeds reached it."""
     t = study.threshold
     lines = [
         "| configuration | seeds | final success, IQM [95% CI] | mean success over all evaluations, IQM [95% CI] "
-        f"| env steps to {t:g}, IQM [95% CI] | seeds reaching {t:g} |",
+        f"| env steps to {t:g}, IQM [95% CI]; a seed that never reached it counts as the budget (≥) "
+        f"| seeds reaching {t:g} |",
         "|---|---|---|---|---|---|",
     ]
     asked = len(study.seeds_for(env))
@@ -144,9 +154,10 @@ def summary_table(study: Study, env: str, results: dict[str, ConfigResult], rng:
             continue
         final = _iqm_with_interval(result.final, rng, "{:.2f}")
         mean_success = _iqm_with_interval(result.mean_success, rng, "{:.2f}")
-        reached = [s for s in result.steps_to(t) if s is not None]
-        steps = _iqm_with_interval(np.array(reached), rng, "{:,.0f}") if reached else "never"
-        lines.append(f"| {label} | {seeds} | {final} | {mean_success} | {steps} | {len(reached)}/{n_found} |")
+        to_threshold, censored = result.censored_steps_to(t)
+        steps = ("≥ " if censored else "") + _iqm_with_interval(to_threshold, rng, "{:,.0f}")
+        reached = n_found - censored
+        lines.append(f"| {label} | {seeds} | {final} | {mean_success} | {steps} | {reached}/{n_found} |")
     return "\n".join(lines)
 
 

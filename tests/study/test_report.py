@@ -62,6 +62,9 @@ def test_runs_are_grouped_by_configuration_with_aligned_curves(store):
     np.testing.assert_allclose(results["fast"].final, [1.0, 1.0, 1.0])
     assert results["fast"].steps_to(0.9) == [200.0, 200.0, 300.0]
     assert results["slow"].steps_to(0.9) == [None, 400.0]
+    values, censored = results["slow"].censored_steps_to(0.9)
+    np.testing.assert_array_equal(values, [400.0, 400.0])  # the seed that never reached 0.9 counts as the budget
+    assert censored == 1
     np.testing.assert_allclose(results["slow"].mean_success, [0.175, 0.4375])
 
 
@@ -80,7 +83,7 @@ def test_report_flags_missing_seeds_and_writes_figures(store):
     assert "2/3 ⚠ incomplete" in slow
     assert "| 233 [200, 300] | 3/3 |" in fast  # n=3: the IQM trims nothing, mean(200, 200, 300)
     assert "| 0.80 [" in fast  # per-seed means over the evaluations 0.85, 0.9, 0.6625; their mean 0.804
-    assert "| 1/2 |" in slow
+    assert "| ≥ 400 [400, 400] | 1/2 |" in slow  # censored seeds count, and the value is marked a lower bound
     figure = tmp_path / "report" / "FetchReach_learning_curves.png"
     assert figure.stat().st_size > 10_000
     report_runs = mlflow.search_runs(experiment_names=["synthetic"], filter_string="tags.`ideas.study.report` = 'true'")
