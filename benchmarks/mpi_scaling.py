@@ -4,7 +4,7 @@
 
 Every run is an ordinary ``experiment/train.py`` run (``mpiexec -n N`` for N > 1) into a temporary MLflow
 store; throughput is the median of the per-epoch ``time/steps_per_s`` (env steps of all workers per
-second of wall-clock time, evaluation included), time to 0.9 is the MLflow timestamp of the first epoch
+second of rollouts and updates, evaluation excluded), time to 0.9 is the MLflow timestamp of the first epoch
 at or above 0.9 minus the run's start. Prints a markdown table and writes it to benchmarks/results/.
 """
 

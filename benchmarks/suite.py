@@ -18,6 +18,7 @@ import statistics
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import mujoco
@@ -72,12 +73,13 @@ def ideas_update_rate(algorithm: str, n_critics: int, count: int, repetitions: i
     return median_rate(update, count, repetitions)
 
 
-def sb3_model(n_critics: int, seed: int, learning_starts: int = 100):
-    """SB3 SAC + HerReplayBuffer with the published FetchReach settings (future k=4, 3x256, γ 0.95, lr 1e-3)."""
+def sb3_model(n_critics: int, seed: int, learning_starts: int = 100, env: Any = None, **settings: Any):
+    """SB3 SAC + HerReplayBuffer with the published FetchReach settings (future k=4, 3x256, γ 0.95, lr 1e-3);
+    ``settings`` override SAC's other arguments (e.g. ``tau``, ``ent_coef``), ``env`` the plain FetchReach-v4."""
     from stable_baselines3 import SAC, HerReplayBuffer
 
     entry("FetchReach").register()
-    env = gym.make("FetchReach-v4")
+    env = env if env is not None else gym.make("FetchReach-v4")
     return SAC(
         "MultiInputPolicy",
         env,
@@ -92,6 +94,7 @@ def sb3_model(n_critics: int, seed: int, learning_starts: int = 100):
         seed=seed,
         device="cpu",
         verbose=0,
+        **settings,
     )
 
 
@@ -103,9 +106,9 @@ def sb3_update_rate(n_critics: int, count: int, repetitions: int) -> float:
 
 
 # ---------------------------------------------------------------- row 2: time to 0.9 success
-def ideas_time_to_threshold(seed: int, max_steps: int) -> tuple[float, int]:
+def ideas_time_to_threshold(seed: int, max_steps: int, overrides: tuple[str, ...] = ()) -> tuple[float, int]:
     """Training seconds (evaluation excluded) and env steps until the test success rate reaches 0.9."""
-    agent = build_agent(spec_from_overrides([f"seed={seed}", f"eval_episodes={EVAL_EPISODES}"]))
+    agent = build_agent(spec_from_overrides([f"seed={seed}", f"eval_episodes={EVAL_EPISODES}", *overrides]))
     trained = 0.0
     updates = max(1, round(agent.hp.updates_per_step * agent.horizon))
     while agent.env_steps < max_steps:
@@ -121,9 +124,10 @@ def ideas_time_to_threshold(seed: int, max_steps: int) -> tuple[float, int]:
     return float("inf"), agent.env_steps
 
 
-def sb3_time_to_threshold(seed: int, max_steps: int) -> tuple[float, int]:
-    """The same measurement for SB3: learn in blocks of 500 steps, evaluate deterministically between them."""
-    model = sb3_model(2, seed)
+def sb3_time_to_threshold(seed: int, max_steps: int, model: Any = None) -> tuple[float, int]:
+    """The same measurement for SB3 (``model``, default: its published settings with 2 critics): learn in
+    blocks of 500 steps, evaluate deterministically between them."""
+    model = model if model is not None else sb3_model(2, seed)
     eval_env = gym.make("FetchReach-v4")
     eval_env.reset(seed=seed + 100_000)
     trained, steps = 0.0, 0
@@ -138,12 +142,15 @@ def sb3_time_to_threshold(seed: int, max_steps: int) -> tuple[float, int]:
 
 
 def sb3_success(model, env: gym.Env) -> float:
+    """Deterministic test success; observations pass through the model's VecNormalize statistics if it has one."""
+    normalizer = model.get_vec_normalize_env()
     successes = 0.0
     for _ in range(EVAL_EPISODES):
         obs, _ = env.reset()
         info: dict = {}
         for _ in range(env.spec.max_episode_steps):
-            action, _ = model.predict(obs, deterministic=True)
+            seen = obs if normalizer is None else normalizer.normalize_obs(obs)
+            action, _ = model.predict(seen, deterministic=True)
             obs, _, _, _, info = env.step(action)
         successes += float(info["is_success"])
     return successes / EVAL_EPISODES
@@ -211,6 +218,8 @@ def main() -> None:
         print(lines[-1], flush=True)
 
     lines += ["", "## 2. Wall-clock training time to 0.9 test success on FetchReach (evaluation excluded)", ""]
+    lines += ["Defaults against defaults: each library's own settings, which differ (see above); the"]
+    lines += ["same measurement with SB3 set as close as it allows to this project is `benchmarks/sb3_matched.py`.", ""]
     lines += ["| seed | ideas (defaults) | env steps | SB3 | env steps |", "|---|---|---|---|---|"]
     ours, theirs = [], []
     for seed in seeds:

@@ -21,3 +21,8 @@ resume: null             # a run directory or MLflow run id to continue
 early_stop:
   success_rate: null     # e.g. 0.95 to stop once reached
   patience: 1
+hydra:
+  run:                     # to the microsecond: runs started together get their own directories
+    dir: outputs/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
+  sweep:
+    dir: multirun/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}

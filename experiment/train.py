@@ -9,7 +9,8 @@ from pathlib import Path
 import hydra
 from omegaconf import DictConfig
 
-from ideas.cli import EXIT_BAD_INPUT, composition_error, mpi_overrides, output_dir_problem, run_job
+from ideas.cli import composition_error, mpi_overrides, output_dir_problem, run_job
+from ideas.exit_codes import EXIT_BAD_INPUT
 
 CONFIG_DIR = Path(__file__).resolve().parent.parent / "conf"
 

@@ -6,6 +6,7 @@ tensors), so :func:`load` can use ``torch.load(weights_only=True)``: opening one
 
 from __future__ import annotations
 
+import io
 import os
 from pathlib import Path
 from typing import Any
@@ -19,20 +20,33 @@ FORMAT = "ideas-checkpoint-1"
 FILENAME = "checkpoint.pt"
 
 
+class CheckpointWriteError(OSError):
+    """A checkpoint could not be written (full disk, lost permission); the message names the file and the cause."""
+
+
 def save_atomic(state: dict[str, Any], path: Path) -> Path:
     """Write ``state`` to a temporary file beside ``path``, sync it to disk, then rename over ``path``.
 
     A crash or a full disk during the write leaves the previous file intact and no temporary file behind;
-    the sync before the rename keeps a power loss from leaving a renamed but empty file.
+    the sync before the rename keeps a power loss from leaving a renamed but empty file. The archive is
+    serialised in memory first, so a failing write reports the operating system's reason.
+
+    Raises:
+        CheckpointWriteError: the file could not be written, with the reason (e.g. no space left on device).
     """
-    path.parent.mkdir(parents=True, exist_ok=True)
+    payload = io.BytesIO()
+    torch.save(_to_tensors(state), payload)
     tmp = path.with_name(path.name + ".tmp")
     try:
+        path.parent.mkdir(parents=True, exist_ok=True)
         with open(tmp, "wb") as f:
-            torch.save(_to_tensors(state), f)
+            f.write(payload.getbuffer())
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise CheckpointWriteError(exc.errno, f"cannot write {path}: {exc.strerror or exc}") from exc
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise

@@ -2,15 +2,17 @@
 
 from __future__ import annotations
 
+import re
 import sys
 from pathlib import Path
+from typing import IO
 
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from ideas import mpi
-
-EXIT_BAD_INPUT = 2
+from ideas.exit_codes import EXIT_BAD_INPUT
+from ideas.hyperparameters import ConfigError
 
 
 def run_job(cfg: DictConfig) -> int:
@@ -18,7 +20,6 @@ def run_job(cfg: DictConfig) -> int:
     from hydra.core.hydra_config import HydraConfig
 
     from ideas.config import load_spec
-    from ideas.hyperparameters import ConfigError
 
     resumed = None
     output_dir = Path(HydraConfig.get().runtime.output_dir)
@@ -32,9 +33,10 @@ def run_job(cfg: DictConfig) -> int:
             output_dir = Path(resumed["run_dir"])
         spec = load_spec(container)
         check_writable(output_dir)
-        check_tracking(spec.run.mlflow.tracking_uri)
+        check_tracking(spec.run.mlflow.tracking_uri, spec.run.mlflow.experiment)
         if spec.run.video:
             check_video()
+        lock = claim_on_root(output_dir, resuming=resumed is not None)
     except (ConfigError, OmegaConfBaseException) as exc:
         message = str(exc).splitlines()[0]
         if mpi.is_root():
@@ -42,22 +44,44 @@ def run_job(cfg: DictConfig) -> int:
         return EXIT_BAD_INPUT
     from ideas.runner import execute
 
-    return execute(spec, container, output_dir, resumed)
+    try:
+        return execute(spec, container, output_dir, resumed)
+    finally:
+        if lock is not None:
+            lock.close()
 
 
-def check_tracking(uri: str) -> None:
-    """Raise ConfigError if runs cannot be recorded at ``uri`` (rank 0 checks, every rank gets its answer)."""
-    from ideas.hyperparameters import ConfigError
-    from ideas.tracking import tracking_uri_problem
+def claim_on_root(output_dir: Path, resuming: bool) -> IO[str] | None:
+    """Rank 0 claims the run directory (see :mod:`ideas.run_directory`); every rank raises its ConfigError."""
+    from ideas.run_directory import claim
 
-    problem = mpi.broadcast(tracking_uri_problem(uri) if mpi.is_root() else None)
+    lock, problem = None, None
+    if mpi.is_root():
+        try:
+            lock = claim(output_dir, resuming)
+        except ConfigError as exc:
+            problem = str(exc)
+    problem = mpi.broadcast(problem)
+    if problem:
+        raise ConfigError(problem)
+    return lock
+
+
+def check_tracking(uri: str, experiment: str) -> None:
+    """Raise ConfigError if runs cannot be recorded in ``experiment`` at ``uri`` (rank 0 checks, every rank
+    gets its answer)."""
+    from ideas.tracking import experiment_problem, tracking_uri_problem
+
+    problem = None
+    if mpi.is_root():
+        problem = tracking_uri_problem(uri) or experiment_problem(uri, experiment)
+    problem = mpi.broadcast(problem)
     if problem:
         raise ConfigError(problem)
 
 
 def check_video() -> None:
     """Raise ConfigError if ``video=true`` cannot render (no headless OpenGL library)."""
-    from ideas.hyperparameters import ConfigError
     from ideas.rendering import gl_problem
 
     problem = gl_problem()
@@ -67,7 +91,6 @@ def check_video() -> None:
 
 def check_writable(directory: Path) -> None:
     """Raise ConfigError unless files can be created in ``directory``."""
-    from ideas.hyperparameters import ConfigError
 
     try:
         directory.mkdir(parents=True, exist_ok=True)
@@ -100,23 +123,29 @@ def composition_error(argv: list[str], config_dir: Path) -> str | None:
         return f"unknown {group} '{option}'; available: {', '.join(exc.options or [])} (pass {group}=<one of them>)"
     except HydraException as exc:
         first = str(exc).splitlines()[0]
+        key = re.search(r"override '([^']+)'", first)
+        if key and any(a.startswith("resume=") for a in argv):
+            from ideas.resume import CHANGEABLE
+
+            changeable = ", ".join(k for k in CHANGEABLE if k != "resume")
+            return (
+                f"resume: {key.group(1)} may not be given: a resumed run keeps its own algorithm and env settings "
+                f"(it may change only {changeable}); drop that override"
+            )
         return f"{first} Unknown key or bad override syntax; `--help` lists the keys."
     return None
 
 
 def output_dir_problem(argv: list[str]) -> str | None:
     """One line if Hydra could not create its output directory (``hydra.run.dir`` or ``./outputs``), else None."""
-    import os
+    from ideas.writable import unwritable_ancestor
 
     target = next((Path(a.split("=", 1)[1]) for a in argv if a.startswith("hydra.run.dir=")), Path("outputs"))
-    existing = target.absolute()
-    while not existing.exists() and existing != existing.parent:
-        existing = existing.parent
-    if existing.is_dir() and os.access(existing, os.W_OK):
+    blocker = unwritable_ancestor(target)
+    if blocker is None:
         return None
-    return (
-        f"output directory {target} cannot be created ({existing} is not writable); choose one with hydra.run.dir=<dir>"
-    )
+    fix = "choose one with hydra.run.dir=<dir>"
+    return f"output directory {target} cannot be created ({blocker} is not writable); {fix}"
 
 
 def mpi_overrides(argv: list[str]) -> list[str]:
@@ -127,7 +156,7 @@ def mpi_overrides(argv: list[str]) -> list[str]:
 
     extra = []
     if not any(a.startswith("hydra.run.dir=") for a in argv):
-        run_dir = mpi.broadcast(datetime.now().strftime("outputs/%Y-%m-%d/%H-%M-%S") if mpi.is_root() else None)
+        run_dir = mpi.broadcast(datetime.now().strftime("outputs/%Y-%m-%d/%H-%M-%S-%f") if mpi.is_root() else None)
         extra.append(f"hydra.run.dir={run_dir}")
     if not mpi.is_root():
         extra += ["hydra.output_subdir=null", "hydra/job_logging=disabled", "hydra/hydra_logging=disabled"]

@@ -69,8 +69,8 @@ def allowed_text(field: dataclasses.Field, tp: Any) -> str:
         return kind
     left = "(" if meta.get("low_open") else "["
     right = ")" if meta.get("high_open") else "]"
-    lo = "-inf" if low is None else f"{low:g}"
-    hi = "inf" if high is None else f"{high:g}"
+    lo = "-inf" if low is None else _bound(low)
+    hi = "inf" if high is None else _bound(high)
     return f"{kind} in {left}{lo}, {hi}{right}"
 
 
@@ -135,6 +135,8 @@ def _check(field: dataclasses.Field, tp: Any, value: Any, key: str) -> Any:
     meta = field.metadata
     if meta.get("choices") and value not in meta["choices"]:
         raise ConfigError(f"{key}={value} is not allowed: expected {allowed_text(field, tp)} ({meta['help']})")
+    if isinstance(value, tuple) and not value:
+        raise ConfigError(f"{key}=[] is empty: expected {allowed_text(field, tp)} with at least one ({meta['help']})")
     items = value if isinstance(value, tuple) else (value,)
     for item in items:
         if isinstance(item, int | float) and not isinstance(item, bool) and not _in_range(item, meta):
@@ -177,6 +179,10 @@ def _type_error(key: str, value: Any, field: dataclasses.Field, declared: Any) -
     return ConfigError(
         f"{key}={_show(value)} has the wrong type: expected {allowed_text(field, declared)} ({field.metadata['help']})"
     )
+
+
+def _bound(x: float) -> str:
+    return str(x) if isinstance(x, int) else f"{x:g}"
 
 
 def _show(value: Any) -> str:

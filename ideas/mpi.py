@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 import sys
+import time
 import traceback
 from collections.abc import Iterable
 from functools import cache
@@ -15,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+ABORT_GRACE_SECONDS = 2.0
 _LAUNCHER_VARS = ("PMI_SIZE", "PMI_RANK", "OMPI_COMM_WORLD_SIZE", "MPI_LOCALNRANKS", "PMIX_RANK")
 
 
@@ -148,4 +150,5 @@ def abort_on_error(exc: BaseException) -> None:
         return
     sys.stderr.write(f"[rank {comm.Get_rank()}] " + "".join(traceback.format_exception(exc)))
     sys.stderr.flush()
+    time.sleep(ABORT_GRACE_SECONDS)  # let the launcher forward this output before Abort kills every process
     comm.Abort(1)

@@ -6,13 +6,17 @@ MuJoCo renders off-screen through EGL (Debian package ``libegl1``) or OSMesa (``
 
 from __future__ import annotations
 
+import importlib
 import os
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 
+BACKENDS = ("egl", "osmesa", "glfw")
+GLFW_HINT = "unset MUJOCO_GL (headless EGL is the default) or give it a display"
 INSTALL_HINT = "install the Debian package libegl1 (apt-get install libegl1) or run with video=false"
 
 
@@ -22,20 +26,33 @@ def use_headless_backend() -> str:
 
 
 def gl_problem() -> str | None:
-    """None if an off-screen OpenGL context can be created, else one line saying what to install."""
+    """None if the backend ``MUJOCO_GL`` selects (egl when unset) can create a context, else one line saying
+    what to install; glfw needs a display, so it fails here on a headless machine as it would at the end."""
     backend = use_headless_backend()
+    if backend not in BACKENDS:
+        return f"video=true: MUJOCO_GL={backend} is not a MuJoCo rendering backend (one of {', '.join(BACKENDS)})"
     try:
-        if backend == "osmesa":
-            from mujoco.osmesa import GLContext
-        else:
-            from mujoco.egl import GLContext
-        context = GLContext(8, 8)
-        context.make_current()
-        context.free()
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # glfw only warns when it cannot open a display
+            if backend == "glfw":
+                _init_glfw()
+            GLContext = importlib.import_module(f"mujoco.{backend}").GLContext
+            context = GLContext(8, 8)
+            context.make_current()
+            context.free()
     except Exception as exc:  # any failure to load or initialise the GL library means no video
         reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        return f"video=true needs headless OpenGL (MUJOCO_GL={backend}: {reason}); {INSTALL_HINT}"
+        hint = GLFW_HINT if backend == "glfw" else INSTALL_HINT
+        return f"video=true needs headless OpenGL (MUJOCO_GL={backend}: {reason}); {hint}"
     return None
+
+
+def _init_glfw() -> None:
+    """Initialise glfw, raising if it cannot (it needs a display); before any mujoco GLContext exists."""
+    import glfw
+
+    if not glfw.init():
+        raise RuntimeError("glfw cannot be initialised")
 
 
 def record_episode(

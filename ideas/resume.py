@@ -7,11 +7,13 @@ import copy
 from pathlib import Path
 from typing import Any
 
+from ideas import mpi
 from ideas.checkpoint import FILENAME, load_training
 from ideas.hyperparameters import ConfigError
 
 # Overrides a resumed run may change: how long it runs and where things are, not what it learns.
-CHANGEABLE = ("resume", "n_epochs", "checkpoint.buffer", "mlflow.tracking_uri", "torch_threads", "video")
+# The tracking URI is not among them: the run lives in the store it was started in.
+CHANGEABLE = ("resume", "n_epochs", "checkpoint.buffer", "torch_threads", "video")
 GROUPS = ("algorithm", "env")
 
 
@@ -26,7 +28,20 @@ def prepare(container: dict[str, Any], overrides: list[str]) -> tuple[dict[str, 
         ConfigError: no checkpoint to be found or read, or an override that changes the experiment.
     """
     target = str(container["resume"])
-    state = load_training(locate(target, container["mlflow"]["tracking_uri"]))
+    checkpoint = locate(target, container["mlflow"]["tracking_uri"])
+    state = load_training(checkpoint)
+    if not Path(target).exists() and state.get("mlflow_run_id") != target:
+        raise ConfigError(
+            f"resume={target}: the checkpoint in {checkpoint.parent} belongs to MLflow run "
+            f"{state.get('mlflow_run_id')}, not to this one (two runs shared a directory); "
+            "resume by the run directory instead"
+        )
+    workers = state.get("world_size", 1)
+    if workers != mpi.world_size():
+        raise ConfigError(
+            f"resume={target}: the run trained with {workers} MPI worker(s), this job has {mpi.world_size()}; "
+            f"continue it with the same count (mpirun -np {workers} …)"
+        )
     saved = state["config"]
     merged = copy.deepcopy(saved)
     for override in overrides:

@@ -19,17 +19,15 @@ import torch
 import yaml
 
 from ideas import mpi
-from ideas.checkpoint import FILENAME, save_atomic, save_training
+from ideas.checkpoint import FILENAME, CheckpointWriteError, save_atomic, save_training
 from ideas.config import RunSpec
 from ideas.envs.registry import make_env
+from ideas.exit_codes import EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERRUPTED, EXIT_WRITE_FAILED
 from ideas.framework import EVAL_SEED_OFFSET, Framework, TrainingDiverged
 from ideas.learning_curve import plot_success
 from ideas.progress import Progress
 from ideas.rendering import record_episode
 from ideas.tracking import MlflowTracker, NullTracker, Tracker, mark_run_failed
-
-EXIT_INTERRUPTED = 130
-EXIT_DIVERGED = 3
 
 
 def build_agent(spec: RunSpec) -> Framework:
@@ -50,7 +48,17 @@ def execute(spec: RunSpec, config: dict[str, Any], output_dir: Path, resumed: di
     """
     agent = build_agent(spec)
     if resumed is not None:
-        agent.load_training_state(resumed["training"], worker_state=mpi.is_root())
+        try:
+            agent.load_training_state(resumed["training"], worker_state=mpi.is_root())
+        except (RuntimeError, KeyError, ValueError) as exc:
+            reason = str(exc).strip().splitlines()[0][:200] if str(exc).strip() else type(exc).__name__
+            if mpi.is_root():
+                print(
+                    f"error: resume: the checkpoint in {output_dir} does not fit this plugin's networks ({reason}); "
+                    "it was written by another version of the code",
+                    file=sys.stderr,
+                )
+            return EXIT_BAD_INPUT
     tracker: Tracker = NullTracker()
     run_id = None
     status = "FAILED"
@@ -75,6 +83,7 @@ def execute(spec: RunSpec, config: dict[str, Any], output_dir: Path, resumed: di
                     "config": config,
                     "mlflow_run_id": run_id,
                     "run_dir": str(output_dir.resolve()),
+                    "world_size": agent.world_size,
                 }
                 save_training(state, checkpoint_path)
 
@@ -93,21 +102,42 @@ def execute(spec: RunSpec, config: dict[str, Any], output_dir: Path, resumed: di
     except KeyboardInterrupt:
         status = "KILLED"
         if mpi.is_root():
-            print(f"interrupted: checkpoint in {checkpoint_path}; continue with resume={output_dir}", file=sys.stderr)
+            print(interrupted_message(checkpoint_path, output_dir), file=sys.stderr)
         return EXIT_INTERRUPTED
+    except CheckpointWriteError as exc:
+        if mpi.is_root():
+            print(f"error: {exc.strerror}; free space or fix the folder, then resume={output_dir}", file=sys.stderr)
+        tracker.set_tag("ideas.failure", f"rank {mpi.rank()}: {failure_reason(exc)}")
+        return EXIT_WRITE_FAILED
     except TrainingDiverged as exc:
         if mpi.is_root():
             print(f"error: {exc}; the last good checkpoint is {checkpoint_path}", file=sys.stderr)
         return EXIT_DIVERGED
     except Exception as exc:
+        reason = failure_reason(exc)
+        if mpi.is_root():
+            tracker.set_tag("ideas.failure", f"rank {mpi.rank()}: {reason}")
+        elif run_id is not None:
+            mark_run_failed(spec.run.mlflow.tracking_uri, run_id, f"rank {mpi.rank()}: {reason}")
         if agent.world_size > 1:
-            if run_id is not None and not mpi.is_root():
-                mark_run_failed(spec.run.mlflow.tracking_uri, run_id)
             tracker.end("FAILED")
             mpi.abort_on_error(exc)
         raise
     finally:
         tracker.end(status)
+
+
+def interrupted_message(checkpoint_path: Path, output_dir: Path) -> str:
+    """What a stopped run tells the user: where its checkpoint is, or that none was written yet."""
+    if checkpoint_path.exists():
+        return f"interrupted: checkpoint in {checkpoint_path}; continue with resume={output_dir}"
+    return "interrupted before the first checkpoint was written; there is nothing to resume"
+
+
+def failure_reason(exc: BaseException) -> str:
+    """``ExceptionType: first line of its message``, at most 500 characters (an MLflow tag)."""
+    message = str(exc).splitlines()[0] if str(exc) else ""
+    return f"{type(exc).__name__}: {message}"[:500]
 
 
 @contextmanager
@@ -161,11 +191,15 @@ def write_artifacts(
     policy = save_atomic(policy_checkpoint(agent, spec), output_dir / "policy.pt")
     title = f"{spec.algorithm_name} on {spec.env_name}, seed {spec.run.seed}"
     curve = plot_success(history, output_dir / "learning_curve.png", title)
-    paths = [config_path, policy, curve]
-    if spec.run.video:
-        paths.append(record_video(agent, spec, output_dir / "test_episode.gif"))
-    for path in paths:
+    for path in (config_path, policy, curve):
         tracker.log_artifact(path)
+    if spec.run.video:
+        try:
+            tracker.log_artifact(record_video(agent, spec, output_dir / "test_episode.gif"))
+        except Exception as exc:  # the video is optional: the trained run and its other artifacts stand
+            reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            print(f"warning: video=true: recording the test episode failed ({reason}); no GIF logged", file=sys.stderr)
+            tracker.set_tag("ideas.video_error", reason[:500])
 
 
 def record_video(agent: Framework, spec: RunSpec, path: Path) -> Path:

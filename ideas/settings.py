@@ -4,7 +4,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from ideas.hyperparameters import hyper
+from ideas.hyperparameters import ConfigError, dotted, hyper
+
+# Seeds are offset per worker and for evaluation; 32 bits leave room for both in every generator.
+MAX_SEED = 2**32 - 1
 
 
 @dataclass(frozen=True)
@@ -15,6 +18,11 @@ class MlflowSettings:
         "sqlite:///mlflow.db", "MLflow tracking URI; the default is an SQLite file in the working directory"
     )
     experiment: str = hyper("ideas", "MLflow experiment name")
+
+    def check_together(self, prefix: str) -> None:
+        """An experiment needs a name."""
+        if not self.experiment.strip():
+            raise ConfigError(f"{dotted(prefix, 'experiment')} is empty; name the MLflow experiment, e.g. ideas")
 
 
 @dataclass(frozen=True)
@@ -36,7 +44,7 @@ class CheckpointSettings:
 class RunSettings:
     """Seeding, schedule, evaluation, threads and tracking of one training run."""
 
-    seed: int = hyper(1, "random seed; worker r uses seed + 1000·r", low=0)
+    seed: int = hyper(1, "random seed; worker r uses seed + 1000·r", low=0, high=MAX_SEED)
     n_epochs: int = hyper(10, "training epochs", low=1)
     epoch_steps: int = hyper(1000, "env steps per epoch per worker (a multiple of the episode length)", low=1)
     eval_episodes: int = hyper(10, "deterministic test episodes per epoch per worker", low=1)
@@ -52,3 +60,14 @@ class RunSettings:
     mlflow: MlflowSettings = field(default_factory=MlflowSettings)
     checkpoint: CheckpointSettings = field(default_factory=CheckpointSettings)
     early_stop: EarlyStopSettings = field(default_factory=EarlyStopSettings)
+
+    def check_together(self, prefix: str) -> None:
+        """A CUDA device must exist."""
+        if self.device == "cuda":
+            import torch
+
+            if not torch.cuda.is_available():
+                raise ConfigError(
+                    f"{dotted(prefix, 'device')}=cuda, but this torch ({torch.__version__}) sees no CUDA device; "
+                    "use device=cpu or install a CUDA build of torch"
+                )

@@ -1,5 +1,6 @@
 """Checkpoints and resume: atomic, code-free files; a killed run resumed equals an uninterrupted one."""
 
+import errno
 import os
 import signal
 import subprocess
@@ -10,8 +11,9 @@ import pytest
 import torch
 from mlflow.tracking import MlflowClient
 
-from ideas.checkpoint import load_training, save_training
+from ideas.checkpoint import CheckpointWriteError, load_training, save_training
 from ideas.hyperparameters import ConfigError
+from ideas.runner import interrupted_message
 from tests.conftest import ROOT, TRAIN, experiment_id, run_train, tracking_uri
 
 RUN = (
@@ -157,3 +159,58 @@ def test_nan_loss_stops_with_the_epoch_and_keeps_the_last_good_checkpoint(tmp_pa
     assert "training diverged in epoch 2: train/critic_loss is not finite" in result.stderr
     assert only_run(tmp_path).info.status == "FAILED"
     assert load_training(tmp_path / "out" / "checkpoint.pt")["training"]["loop"]["epoch"] == 1
+
+
+def test_a_full_disk_is_reported_as_such_and_keeps_the_previous_checkpoint(tmp_path, monkeypatch):
+    path = tmp_path / "checkpoint.pt"
+    save_training({"training": {"epoch": 1}}, path)
+
+    def full_disk(fd):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    monkeypatch.setattr("ideas.checkpoint.os.fsync", full_disk)
+    with pytest.raises(CheckpointWriteError, match=f"cannot write {path}: No space left on device"):
+        save_training({"training": {"epoch": 2}}, path)
+    assert load_training(path)["training"]["epoch"] == 1
+    assert not list(tmp_path.glob("*.tmp"))
+
+
+def rewrite_checkpoint(directory, change):
+    state = load_training(directory / "checkpoint.pt")
+    change(state)
+    save_training({k: v for k, v in state.items() if k != "format"}, directory / "checkpoint.pt")
+
+
+def test_resume_refuses_what_cannot_continue_the_run_in_one_line(tmp_path):
+    out = tmp_path / "out"
+    assert run_train(tmp_path, "algorithm=variance_sac", *RUN[:1], "n_epochs=1", *RUN[1:]).returncode == 0
+    other_store = f"mlflow.tracking_uri=sqlite:///{tmp_path / 'other.db'}"
+    cases = [
+        ((f"resume={out}", "algorithm.lam=0.3"), "resume: algorithm.lam may not be given"),
+        ((f"resume={out}", other_store), "resume: mlflow.tracking_uri=sqlite:///"),
+    ]
+    for args, expected in cases:
+        result = run_train(tmp_path, *args, timeout=60)
+        errors = [line for line in result.stderr.splitlines() if line.startswith("error:")]
+        assert result.returncode == 2 and len(errors) == 1 and errors[0].startswith(f"error: {expected}"), result.stderr
+
+    rewrite_checkpoint(out, lambda state: state.update(world_size=2))
+    result = run_train(tmp_path, f"resume={out}", timeout=60)
+    assert result.returncode == 2 and "the run trained with 2 MPI worker(s), this job has 1" in result.stderr
+
+    def wrong_shapes(state):
+        state["world_size"] = 1
+        state["training"]["parts"]["actor"]["head.weight"] = torch.zeros(3, 3)
+
+    rewrite_checkpoint(out, wrong_shapes)
+    result = run_train(tmp_path, f"resume={out}", timeout=60)
+    errors = [line for line in result.stderr.splitlines() if line.startswith("error:")]
+    assert result.returncode == 2 and len(errors) == 1, result.stderr
+    assert "does not fit this plugin's networks" in errors[0]
+    assert only_run(tmp_path).info.status == "FINISHED"  # the refused resume left the run as it was
+
+
+def test_an_interrupt_before_any_checkpoint_says_there_is_nothing_to_resume(tmp_path):
+    assert "nothing to resume" in interrupted_message(tmp_path / "checkpoint.pt", tmp_path)
+    (tmp_path / "checkpoint.pt").write_bytes(b"")
+    assert f"continue with resume={tmp_path}" in interrupted_message(tmp_path / "checkpoint.pt", tmp_path)

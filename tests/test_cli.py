@@ -1,6 +1,7 @@
 """The command line: bad input fails fast with one line; a run is recorded in MLflow and read back."""
 
 import pytest
+import torch
 from mlflow.tracking import MlflowClient
 
 from tests.conftest import experiment_id, run_train, tracking_uri
@@ -52,6 +53,12 @@ from tests.conftest import experiment_id, run_train, tracking_uri
         ("env=AntReach env.min_start_distance=50", "error: env.min_start_distance=50 cannot be met"),
         ("env=AntReach env.goal_range=9", "error: env.goal_range=9.0 is out of range"),
         ("env=BlockStack env.n_blocks=5", "error: env.n_blocks=5 is out of range"),
+        ("algorithm.hidden=[]", "error: algorithm.hidden=[] is empty"),
+        ("seed=99999999999999999999", "error: seed=99999999999999999999 is out of range: expected an integer in [0, 4"),
+        ("mlflow.experiment=", "error: mlflow.experiment is empty"),
+        ("mlflow.tracking_uri=sqlite:////proc/x/m.db", "error: mlflow.tracking_uri=sqlite:////proc/x/m.db: /proc"),
+        ("hydra.run.dir=/proc/ideas-out", "error: output directory /proc/ideas-out cannot be created"),
+        *([] if torch.cuda.is_available() else [("device=cuda", "error: device=cuda, but this torch")]),
         ("hydra.run.dir={tmp}/blocker/out", "error: output directory {tmp}/blocker/out cannot be created"),
     ],
 )

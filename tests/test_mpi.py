@@ -80,6 +80,8 @@ def test_a_failing_rank_stops_the_job_and_fails_the_run(tmp_path):
     result = mpiexec(tmp_path, 2, *train_args(tmp_path, plugin, "n_epochs=50"), timeout=120)
     assert result.returncode != 0
     assert time.monotonic() - start < 30
-    assert "injected failure on rank 1" in result.stderr
     (run,) = MlflowClient(tracking_uri(tmp_path)).search_runs(experiment_ids=[experiment_id(tmp_path)])
     assert run.info.status == "FAILED"
+    # the failing rank names itself and the exception in the run, whatever the launcher did with stderr
+    assert run.data.tags["ideas.failure"] == "rank 1: RuntimeError: injected failure on rank 1"
+    assert "injected failure on rank 1" in result.stderr

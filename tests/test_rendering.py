@@ -5,7 +5,9 @@ import ctypes.util
 import pytest
 from mlflow.tracking import MlflowClient
 
-from tests.conftest import TINY, experiment_id, run_train, tracking_uri
+from ideas.runner import build_agent, write_artifacts
+from ideas.tracking import NullTracker
+from tests.conftest import TINY, compose_spec, experiment_id, learn_quietly, run_train, tracking_uri
 
 
 def test_video_records_a_gif_artifact(tmp_path, headless_gl):
@@ -25,3 +27,41 @@ def test_video_without_a_gl_library_fails_at_startup_with_one_line(tmp_path, mon
     errors = [line for line in result.stderr.splitlines() if line.startswith("error:")]
     assert len(errors) == 1 and "libegl1" in errors[0]
     assert not (tmp_path / "mlflow.db").exists()
+
+
+def test_a_backend_that_needs_a_display_is_refused_at_startup(tmp_path, monkeypatch):
+    monkeypatch.setenv("MUJOCO_GL", "glfw")
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    result = run_train(tmp_path, *TINY, "video=true", timeout=60)
+    assert result.returncode == 2
+    errors = [line for line in result.stderr.splitlines() if line.startswith("error:")]
+    assert len(errors) == 1 and "MUJOCO_GL=glfw" in errors[0], result.stderr
+    assert not (tmp_path / "mlflow.db").exists()
+
+
+class RecordingTracker(NullTracker):
+    def __init__(self):
+        self.artifacts, self.tags = [], {}
+
+    def log_artifact(self, path):
+        self.artifacts.append(path.name)
+
+    def set_tag(self, key, value):
+        self.tags[key] = value
+
+
+def test_a_failing_video_keeps_the_other_artifacts(tmp_path, monkeypatch, capsys):
+    spec = compose_spec(*TINY, "n_epochs=1", "video=true")
+    agent = build_agent(spec)
+    history = learn_quietly(agent)
+
+    def broken_recording(*args):
+        raise RuntimeError("the GL context went away")
+
+    monkeypatch.setattr("ideas.runner.record_video", broken_recording)
+    tracker = RecordingTracker()
+    write_artifacts(agent, spec, history, "seed: 1\n", tmp_path, tracker)
+    assert tracker.artifacts == ["config.yaml", "policy.pt", "learning_curve.png"]
+    assert tracker.tags["ideas.video_error"] == "the GL context went away"
+    assert "warning: video=true: recording the test episode failed" in capsys.readouterr().err
