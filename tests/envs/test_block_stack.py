@@ -64,3 +64,58 @@ def test_block_placed_exactly_on_target_succeeds_in_the_simulation():
     obs, reward, _, _, info = env.step(np.zeros(4))
     assert reward == 0.0 and info["is_success"] == 1.0
     np.testing.assert_allclose(obs["achieved_goal"], env.goal, atol=0.01)
+
+
+def toward(position, target):
+    """A saturating proportional step: the env moves the gripper by at most 5 cm per unit of action."""
+    return np.clip(10.0 * (target - position), -1.0, 1.0)
+
+
+def scripted_episode(env, seed):
+    """Reach over the block, grasp it, carry it to its goal, release, lift the gripper to its goal."""
+    obs, _ = env.reset(seed=seed)
+    gripper_goal, block_goal = obs["desired_goal"][:3], obs["desired_goal"][3:6]
+    phase, wait = "over", 0
+    for _ in range(50):
+        gripper, block = obs["observation"][:3], obs["observation"][10:13]
+        action, fingers_open = np.zeros(4), phase in ("over", "down", "release", "lift")
+        if phase == "over":
+            action[:3] = toward(gripper, block + [0, 0, 0.05])
+            phase = "down" if np.linalg.norm(gripper - block - [0, 0, 0.05]) < 0.02 else phase
+        elif phase == "down":
+            action[:3] = toward(gripper, block)
+            phase = "grasp" if np.linalg.norm(gripper - block) < 0.01 else phase
+        elif phase == "grasp":
+            wait += 1
+            phase = "carry" if wait >= 2 else phase
+        elif phase == "carry":
+            action[:3] = toward(block, block_goal + [0, 0, 0.02])
+            phase = "place" if np.linalg.norm(block[:2] - block_goal[:2]) < 0.01 else phase
+        elif phase == "place":
+            action[:3] = toward(block, block_goal)
+            phase, wait = ("release", 0) if abs(block[2] - block_goal[2]) < 0.005 else (phase, wait)
+        elif phase == "release":
+            wait += 1
+            phase = "lift" if wait >= 2 else phase
+        else:
+            action[:3] = toward(gripper, gripper_goal)
+        action[3] = 1.0 if fingers_open else -1.0
+        obs, _, _, _, info = env.step(action)
+    return info["is_success"]
+
+
+def gripper_only_episode(env, seed):
+    """Move only the gripper to its goal, never touching the block: success only if the block starts there."""
+    obs, _ = env.reset(seed=seed)
+    for _ in range(50):
+        obs, _, _, _, info = env.step(np.append(toward(obs["observation"][:3], obs["desired_goal"][:3]), 1.0))
+    return info["is_success"]
+
+
+def test_the_default_task_is_solvable_within_the_episode_and_far_above_the_free_floor():
+    """The ceiling a scripted controller reaches beside the floor a policy gets for free (README numbers)."""
+    env = BlockStackEnv()
+    ceiling = np.mean([scripted_episode(env, seed) for seed in range(100)])
+    floor = np.mean([gripper_only_episode(env, seed) for seed in range(100)])
+    assert ceiling >= 0.9
+    assert floor <= 0.15
