@@ -66,6 +66,10 @@ def test_block_placed_exactly_on_target_succeeds_in_the_simulation():
     np.testing.assert_allclose(obs["achieved_goal"], env.goal, atol=0.01)
 
 
+OVER = np.array([0.0, 0.0, 0.05])  # where the open gripper waits above the block
+CARRY_HEIGHT = np.array([0.0, 0.0, 0.02])  # the block is carried this far above its goal, then set down
+
+
 def toward(position, target):
     """A saturating proportional step: the env moves the gripper by at most 5 cm per unit of action."""
     return np.clip(10.0 * (target - position), -1.0, 1.0)
@@ -80,8 +84,8 @@ def scripted_episode(env, seed):
         gripper, block = obs["observation"][:3], obs["observation"][10:13]
         action, fingers_open = np.zeros(4), phase in ("over", "down", "release", "lift")
         if phase == "over":
-            action[:3] = toward(gripper, block + [0, 0, 0.05])
-            phase = "down" if np.linalg.norm(gripper - block - [0, 0, 0.05]) < 0.02 else phase
+            action[:3] = toward(gripper, block + OVER)
+            phase = "down" if np.linalg.norm(gripper - block - OVER) < 0.02 else phase
         elif phase == "down":
             action[:3] = toward(gripper, block)
             phase = "grasp" if np.linalg.norm(gripper - block) < 0.01 else phase
@@ -89,7 +93,7 @@ def scripted_episode(env, seed):
             wait += 1
             phase = "carry" if wait >= 2 else phase
         elif phase == "carry":
-            action[:3] = toward(block, block_goal + [0, 0, 0.02])
+            action[:3] = toward(block, block_goal + CARRY_HEIGHT)
             phase = "place" if np.linalg.norm(block[:2] - block_goal[:2]) < 0.01 else phase
         elif phase == "place":
             action[:3] = toward(block, block_goal)
