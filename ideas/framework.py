@@ -34,7 +34,12 @@ EVAL_SEED_OFFSET = 100_000
 
 @dataclass(frozen=True)
 class FrameworkHyperparameters:
-    """Hyperparameters every plugin inherits: replay, relabelling, normalisation and update schedule."""
+    """Hyperparameters every plugin inherits: discount, network width, replay, relabelling, normalisation,
+    exploration and update schedule. An environment's config may set any of these (``conf/env/*.yaml``), so
+    every plugin accepts the settings an environment brings."""
+
+    gamma: float = hyper(0.95, "discount factor γ", low=0.0, high=1.0, low_open=True, high_open=True)
+    hidden: tuple[int, ...] = hyper((256, 256, 256), "hidden layer sizes of the networks", low=1)
 
     batch_size: int = hyper(256, "transitions per gradient step", low=1)
     buffer_size: int = hyper(1_000_000, "replay capacity in transitions (per worker)", low=1)

@@ -23,14 +23,12 @@ class SACHyperparameters(FrameworkHyperparameters):
     """SAC's hyperparameters (plus the framework's replay and schedule settings)."""
 
     n_critics: int = hyper(2, "critics in the ensemble; their minimum forms the target", low=1)
-    gamma: float = hyper(0.95, "discount factor γ", low=0.0, high=1.0, low_open=True, high_open=True)
     tau: float = hyper(0.05, "Polyak rate of the target critics", low=0.0, high=1.0, low_open=True)
     actor_lr: float = hyper(1e-3, "Adam learning rate of the actor", low=0.0, low_open=True)
     critic_lr: float = hyper(1e-3, "Adam learning rate of the critics", low=0.0, low_open=True)
     alpha_lr: float = hyper(1e-3, "Adam learning rate of log α", low=0.0, low_open=True)
     alpha: float = hyper(0.1, "initial temperature α (fixed if learn_alpha=false)", low=0.0, low_open=True)
     learn_alpha: bool = hyper(True, "learn α towards the target entropy -dim(A)")
-    hidden: tuple[int, ...] = hyper((256, 256, 256), "hidden layer sizes of actor and critics", low=1)
 
 
 class Temperature(nn.Module):

@@ -22,6 +22,13 @@ class FetchReachParameters:
 
 
 @dataclass(frozen=True)
+class FetchPushParameters:
+    """Settings of gymnasium-robotics' FetchPush-v4 (a reference task for BlockStack's pushing)."""
+
+    max_episode_steps: int = hyper(50, "steps per episode (time limit, not a terminal state)", low=1)
+
+
+@dataclass(frozen=True)
 class BlockStackParameters:
     """Settings of BlockStack (ideas/envs/block_stack.py)."""
 
@@ -91,6 +98,9 @@ def _env_kwargs(params: Any) -> dict[str, Any]:
 ENVS: dict[str, EnvEntry] = {
     "FetchReach": EnvEntry(
         "FetchReach-v4", FetchReachParameters, _register_robotics, lambda p: {}, lambda p: p.max_episode_steps
+    ),
+    "FetchPush": EnvEntry(
+        "FetchPush-v4", FetchPushParameters, _register_robotics, lambda p: {}, lambda p: p.max_episode_steps
     ),
     "BlockStack": EnvEntry(
         "ideas/BlockStack-v0",
