@@ -24,7 +24,7 @@ setup(
         "numpy>=1.24",
     ],
     extras_require={
-        "dev": ["pytest>=8", "ruff>=0.5"],
+        "dev": ["pytest>=8", "ruff>=0.5", "scipy>=1.10"],
         "bench": ["stable-baselines3>=2.3"],
     },
 )

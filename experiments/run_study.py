@@ -1,8 +1,9 @@
 """Run (or continue) a study: ``python experiments/run_study.py curious_sac [--env FetchReach] [--parallel 2]``.
 
 Each (environment, configuration) pair is one Hydra multirun of ``experiment/train.py`` over the seeds
-that have no FINISHED run yet in the MLflow experiment named after the study, so an interrupted study
-continues where it stopped.
+that have no FINISHED run yet, in the MLflow experiment named after the study or among its exports
+(``experiments/results/<study>/runs/``), so an interrupted study continues where it stopped, on any machine.
+Each multirun's finished runs are exported there as it ends: commit them.
 """
 
 import argparse
@@ -23,6 +24,7 @@ def main() -> int:
     parser.add_argument("--parallel", type=int, default=2, help="multiruns at a time (default 2, one per core)")
     parser.add_argument("--tracking-uri", default="sqlite:///mlflow.db", help="MLflow store")
     parser.add_argument("--logs", type=Path, default=Path("multirun/logs"), help="folder of the multirun logs")
+    parser.add_argument("--exports", type=Path, help="run exports (default: experiments/results/<study>/runs)")
     parser.add_argument("--dry-run", action="store_true", help="print the commands instead of running them")
     args = parser.parse_args()
     try:
@@ -35,11 +37,12 @@ def main() -> int:
     except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    exports = args.exports or HERE / "results" / study.name / "runs"
     if args.dry_run:
-        for env, config, seeds in plan(study, envs, args.tracking_uri):
+        for env, config, seeds in plan(study, envs, args.tracking_uri, exports):
             print(" ".join(multirun_command(study, env, config, seeds, args.tracking_uri)))
         return 0
-    failures = run(study, envs, args.tracking_uri, args.parallel, args.logs)
+    failures = run(study, envs, args.tracking_uri, args.parallel, args.logs, exports)
     return 1 if failures else 0
 
 

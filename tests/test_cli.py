@@ -11,7 +11,7 @@ from tests.conftest import experiment_id, run_train, tracking_uri
     ("override", "expected"),
     [
         ("algorithm=nope", "error: unknown algorithm 'nope'; available: sac, variance_sac"),
-        ("env=Nowhere", "error: unknown env 'Nowhere'; available: AntReach, BlockStack, FetchReach"),
+        ("env=Nowhere", "error: unknown env 'Nowhere'; available: AntReach, BlockStack, FetchPush, FetchReach"),
         ("nokey=1", "error: Could not override 'nokey'."),
         ("seed=abc", "error: seed=abc has the wrong type: expected an integer"),
         ("n_epochs=0", "error: n_epochs=0 is out of range"),
@@ -76,7 +76,7 @@ def test_help_lists_the_config_groups(tmp_path):
     result = run_train(tmp_path, "--help", timeout=60)
     assert result.returncode == 0
     assert "algorithm: sac, variance_sac" in result.stdout
-    assert "env: AntReach, BlockStack, FetchReach" in result.stdout
+    assert "env: AntReach, BlockStack, FetchPush, FetchReach" in result.stdout
 
 
 def test_mlflow_round_trip(tmp_path, tiny):

@@ -9,40 +9,29 @@ from pathlib import Path
 from typing import Any
 
 from ideas.study.declaration import Study, matches
+from ideas.study.records import RunRecord, export_finished, study_runs
 
 TRAIN = Path(__file__).resolve().parents[2] / "experiment" / "train.py"
 
 
-def finished_runs(study: Study, tracking_uri: str) -> list[Any]:
-    """The FINISHED training runs of the study's MLflow experiment."""
-    from mlflow.tracking import MlflowClient
-
-    client = MlflowClient(tracking_uri)
-    experiment = client.get_experiment_by_name(study.name)
-    if experiment is None:
-        return []
-    runs = client.search_runs(
-        [experiment.experiment_id], filter_string="attributes.status = 'FINISHED'", max_results=50_000
-    )
-    return [run for run in runs if "seed" in run.data.params]
-
-
-def runs_of(runs: list[Any], study: Study, env: str, config: str) -> dict[int, Any]:
+def runs_of(runs: list[RunRecord], study: Study, env: str, config: str) -> dict[int, RunRecord]:
     """Seed -> run for the finished runs of ``config`` on ``env`` (the latest one if a seed ran twice)."""
     overrides = study.overrides(env, config)
     seeds = study.seeds_for(env)
-    found: dict[int, Any] = {}
-    for run in sorted(runs, key=lambda r: r.info.start_time):
-        params = run.data.params
-        seed = int(params["seed"])
-        if seed in seeds and matches(params, overrides):
+    found: dict[int, RunRecord] = {}
+    for run in sorted(runs, key=lambda r: r.start_time):
+        seed = int(run.params["seed"])
+        if seed in seeds and matches(run.params, overrides):
             found[seed] = run
     return found
 
 
-def plan(study: Study, envs: list[str], tracking_uri: str) -> list[tuple[str, str, list[int]]]:
-    """(environment, configuration, seeds still to run) for every pair with unfinished seeds."""
-    runs = finished_runs(study, tracking_uri)
+def plan(
+    study: Study, envs: list[str], tracking_uri: str, exports: Path | None = None
+) -> list[tuple[str, str, list[int]]]:
+    """(environment, configuration, seeds still to run) for every pair with unfinished seeds; a run that is
+    FINISHED in the store or exported to ``exports`` is done."""
+    runs = study_runs(study.name, tracking_uri, exports)
     todo = []
     for env in envs:
         for config in study.configurations_for(env):
@@ -66,9 +55,12 @@ def multirun_command(study: Study, env: str, config: str, seeds: list[int], trac
     ]
 
 
-def run(study: Study, envs: list[str], tracking_uri: str, parallel: int, log_dir: Path) -> int:
-    """Run every unfinished (environment, configuration) multirun, ``parallel`` at a time; returns failures."""
-    queue = plan(study, envs, tracking_uri)
+def run(
+    study: Study, envs: list[str], tracking_uri: str, parallel: int, log_dir: Path, exports: Path | None = None
+) -> int:
+    """Run every unfinished (environment, configuration) multirun, ``parallel`` at a time, exporting the
+    finished runs to ``exports`` as each multirun ends; returns the number of failed multiruns."""
+    queue = plan(study, envs, tracking_uri, exports)
     log_dir.mkdir(parents=True, exist_ok=True)
     running: list[tuple[str, subprocess.Popen]] = []
     failures = 0
@@ -86,6 +78,9 @@ def run(study: Study, envs: list[str], tracking_uri: str, parallel: int, log_dir
                 running.remove((label, proc))
                 failures += proc.returncode != 0
                 print(f"done  {label} (exit {proc.returncode})", flush=True)
+                if exports is not None:
+                    written = export_finished(study.name, tracking_uri, exports)
+                    print(f"exported {len(written)} finished run(s) to {exports}", flush=True)
     return failures
 
 

@@ -9,7 +9,8 @@ from typing import Any
 import numpy as np
 
 from ideas.study.declaration import Study
-from ideas.study.launch import finished_runs, runs_of
+from ideas.study.launch import runs_of
+from ideas.study.records import RunRecord, study_runs
 from ideas.study.statistics import bootstrap_interval, iqm, mean_band, steps_to_threshold
 
 METRIC = "test/success_rate"
@@ -57,28 +58,22 @@ class ConfigResult:
         return values, sum(s is None for s in reached)
 
 
-def collect(study: Study, env: str, tracking_uri: str) -> dict[str, ConfigResult]:
+def collect(study: Study, env: str, runs: list[RunRecord]) -> dict[str, ConfigResult]:
     """Configuration label -> its finished runs' curves on ``env`` (configurations without runs are left out)."""
-    from mlflow.tracking import MlflowClient
-
-    client = MlflowClient(tracking_uri)
-    runs = finished_runs(study, tracking_uri)
     results = {}
     for label in study.configurations_for(env):
         by_seed = runs_of(runs, study, env, label)
-        if not by_seed:
-            continue
-        histories = {s: client.get_metric_history(r.info.run_id, METRIC) for s, r in sorted(by_seed.items())}
-        results[label] = curves_on_common_steps(label, histories)
+        if by_seed:
+            results[label] = curves_on_common_steps(label, {s: r.history(METRIC) for s, r in sorted(by_seed.items())})
     return results
 
 
-def curves_on_common_steps(label: str, histories: dict[int, list[Any]]) -> ConfigResult:
-    """Align per-seed metric histories (MLflow ``Metric`` lists) on the env steps all of them have."""
-    common = sorted(set.intersection(*({m.step for m in h} for h in histories.values())))
+def curves_on_common_steps(label: str, histories: dict[int, list[tuple[int, float]]]) -> ConfigResult:
+    """Align per-seed (step, value) histories on the env steps all of them have."""
+    common = sorted(set.intersection(*({step for step, _ in h} for h in histories.values())))
     curves = []
     for history in histories.values():
-        by_step = {m.step: m.value for m in history}
+        by_step = dict(history)
         curves.append([by_step[s] for s in common])
     return ConfigResult(label, sorted(histories), np.array(common, np.float64), np.array(curves, np.float64))
 
@@ -166,17 +161,25 @@ def _iqm_with_interval(values: np.ndarray, rng: np.random.Generator, fmt: str) -
     return f"{fmt.format(iqm(values))} [{fmt.format(low)}, {fmt.format(high)}]"
 
 
-def write_report(study: Study, tracking_uri: str, out_dir: Path, log_to_mlflow: bool = True) -> Path:
+def write_report(
+    study: Study,
+    tracking_uri: str | None,
+    out_dir: Path,
+    log_to_mlflow: bool = True,
+    exports: Path | None = None,
+) -> Path:
     """Write ``<env>_learning_curves.png`` per environment and ``tables.md`` to ``out_dir``; log them to MLflow.
 
-    Returns the path of the tables file.
+    The runs are the finished ones of the live store at ``tracking_uri`` (None: none) together with the
+    exports in ``exports``. Returns the path of the tables file.
     """
     out_dir.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(0)
+    runs = study_runs(study.name, tracking_uri, exports)
     sections = [f"# {study.name}: results\n"]
     figures = []
     for env in study.environments:
-        results = collect(study, env, tracking_uri)
+        results = collect(study, env, runs)
         seeds = ", ".join(map(str, study.seeds_for(env)))
         settings = ", ".join(f"`{k}={v}`" for k, v in (study.common | study.environments[env].overrides).items())
         sections.append(f"## {env}\n\nSeeds asked: {seeds}. Settings: {settings}.\n")
@@ -188,7 +191,7 @@ def write_report(study: Study, tracking_uri: str, out_dir: Path, log_to_mlflow: 
         sections += [f"![{env}]({figure.name})\n", summary_table(study, env, results, rng) + "\n"]
     tables = out_dir / "tables.md"
     tables.write_text("\n".join(sections))
-    if log_to_mlflow:
+    if log_to_mlflow and tracking_uri is not None:
         _log_report(study, tracking_uri, [tables, *figures])
     return tables
 

@@ -11,6 +11,7 @@ from PIL import Image
 from ideas.hyperparameters import ConfigError
 from ideas.study.declaration import load_study, matches
 from ideas.study.launch import plan
+from ideas.study.records import RunRecord, export_finished, read_exports, study_runs
 from ideas.study.report import collect, write_report
 
 STEPS = [100, 200, 300, 400]
@@ -55,7 +56,7 @@ def store(tmp_path):
 
 def test_runs_are_grouped_by_configuration_with_aligned_curves(store):
     study, uri, _ = store
-    results = collect(study, "FetchReach", uri)
+    results = collect(study, "FetchReach", study_runs("synthetic", uri, None))
     assert results["fast"].seeds == [1, 2, 3]
     assert results["slow"].seeds == [1, 2]
     np.testing.assert_array_equal(results["fast"].steps, STEPS)
@@ -133,3 +134,30 @@ def test_environments_can_ask_for_a_subset_of_configurations_and_seeds(tmp_path)
     assert study.seeds_for("FetchReach") == (7,)
     assert "configurations" not in study.overrides("FetchReach", "slow")
     assert plan(study, ["FetchReach"], f"sqlite:///{tmp_path / 'm.db'}") == [("FetchReach", "slow", [7])]
+
+
+def test_exports_hold_every_metric_and_round_trip(store):
+    study, uri, tmp_path = store
+    written = export_finished("synthetic", uri, tmp_path / "runs")
+    assert len(written) == 5  # the five finished runs; the FAILED one is not exported
+    assert export_finished("synthetic", uri, tmp_path / "runs") == []  # already there: nothing rewritten
+    exported = {r.run_id: r for r in read_exports(tmp_path / "runs")}
+    live = {r.run_id: r for r in study_runs("synthetic", uri, None)}
+    assert exported == live
+    some = next(iter(exported.values()))
+    assert [step for step, _ in some.history("test/success_rate")] == STEPS
+    assert RunRecord.from_json(some.to_json()) == some
+    assert max(p.stat().st_size for p in written) < 2_000  # a run of 4 evaluations costs well under 2 kB
+
+
+def test_the_report_rebuilds_from_exports_alone_and_the_launcher_counts_them_done(store):
+    study, uri, tmp_path = store
+    export_finished("synthetic", uri, tmp_path / "runs")
+    from_store = write_report(study, uri, tmp_path / "live", log_to_mlflow=False).read_text()
+    (tmp_path / "mlflow.db").rename(tmp_path / "elsewhere.db")  # a fresh clone: the exports, no store
+    fresh = f"sqlite:///{tmp_path / 'fresh' / 'mlflow.db'}"
+    from_exports = write_report(study, None, tmp_path / "clone", log_to_mlflow=False, exports=tmp_path / "runs")
+    assert from_exports.read_text() == from_store
+    assert (tmp_path / "clone" / "FetchReach_learning_curves.png").stat().st_size > 10_000
+    assert plan(study, ["FetchReach"], fresh, tmp_path / "runs") == [("FetchReach", "slow", [3])]
+    assert not (tmp_path / "fresh" / "mlflow.db").exists()  # reading a missing store does not create one

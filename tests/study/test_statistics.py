@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+import scipy.stats
 
 from ideas.study.statistics import bootstrap_interval, iqm, mean_band, steps_to_threshold
 
@@ -42,3 +43,18 @@ def test_steps_to_threshold_is_the_first_crossing():
     assert steps_to_threshold(steps, np.array([0.1, 0.95, 0.8, 1.0]), 0.9) == 200
     assert steps_to_threshold(steps, np.array([0.1, 0.2, 0.9, 1.0]), 0.9) == 300
     assert steps_to_threshold(steps, np.array([0.1, 0.2, 0.3, 0.89]), 0.9) is None
+
+
+@pytest.mark.parametrize("n", [3, 5, 8, 10])
+def test_iqm_and_bootstrap_agree_with_scipy(n):
+    """rliable's IQM is ``scipy.stats.trim_mean(x, 0.25)``; its percentile intervals match scipy's bootstrap.
+
+    (rliable 1.2.0 itself cannot be imported for its bootstrap here: its pinned ``arch < 8`` fails with
+    pandas 3, so the reference is scipy, which rliable uses for the IQM.)
+    """
+    x = np.random.default_rng(n).uniform(0.0, 1.0, n)
+    assert iqm(x) == pytest.approx(scipy.stats.trim_mean(x, 0.25))
+    reference = scipy.stats.bootstrap((x,), iqm, n_resamples=20_000, method="percentile", vectorized=False, rng=1)
+    low, high = bootstrap_interval(x, iqm, np.random.default_rng(0))
+    assert low == pytest.approx(reference.confidence_interval.low, abs=0.03)
+    assert high == pytest.approx(reference.confidence_interval.high, abs=0.03)

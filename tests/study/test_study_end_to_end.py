@@ -26,7 +26,8 @@ TINY_STUDY = {
 
 
 def script(tmp_path, name, *args):
-    cmd = [sys.executable, str(ROOT / "experiments" / name), *args, "--tracking-uri", f"sqlite:///{tmp_path / 'm.db'}"]
+    store = ["--tracking-uri", f"sqlite:///{tmp_path / 'm.db'}", "--exports", str(tmp_path / "runs")]
+    cmd = [sys.executable, str(ROOT / "experiments" / name), *args, *store]
     return subprocess.run(cmd, capture_output=True, text=True, timeout=300, cwd=tmp_path)
 
 
@@ -41,6 +42,7 @@ def test_tiny_study_runs_continues_and_reports(tmp_path):
     assert sorted(r.data.params["algorithm.name"] for r in runs) == ["sac", "variance_sac"]
     assert all(r.info.status == "FINISHED" for r in runs)
     assert (tmp_path / "multirun").is_dir()
+    assert len(list((tmp_path / "runs").glob("*.json"))) == 2  # exported as each multirun ended
 
     again = script(tmp_path, "run_study.py", str(study))
     assert again.returncode == 0 and "start" not in again.stdout
@@ -51,3 +53,10 @@ def test_tiny_study_runs_continues_and_reports(tmp_path):
     text = (tmp_path / "report" / "tables.md").read_text()
     assert "| sac | 1/1 |" in text and "| curious | 1/1 |" in text
     assert (tmp_path / "report" / "FetchReach_learning_curves.png").exists()
+
+    (tmp_path / "m.db").unlink()  # another machine: only the exports came along
+    elsewhere = script(tmp_path, "run_study.py", str(study))
+    assert elsewhere.returncode == 0 and "start" not in elsewhere.stdout  # exported runs count as done
+    rebuilt = script(tmp_path, "report.py", str(study), "--out", str(tmp_path / "rebuilt"), "--no-mlflow")
+    assert rebuilt.returncode == 0, rebuilt.stderr
+    assert (tmp_path / "rebuilt" / "tables.md").read_text() == text
