@@ -137,7 +137,7 @@ def test_environments_can_ask_for_a_subset_of_configurations_and_seeds(tmp_path)
 
 
 def test_exports_hold_every_metric_and_round_trip(store):
-    study, uri, tmp_path = store
+    _, uri, tmp_path = store
     written = export_finished("synthetic", uri, tmp_path / "runs")
     assert len(written) == 5  # the five finished runs; the FAILED one is not exported
     assert export_finished("synthetic", uri, tmp_path / "runs") == []  # already there: nothing rewritten
