@@ -83,10 +83,10 @@ def _register_robotics() -> None:
     gym.register_envs(gymnasium_robotics)
 
 
-def _register_own(gym_id: str, entry_point: str) -> Callable[[], None]:
+def _register_own(gym_id: str, entry_point: str, max_episode_steps: int) -> Callable[[], None]:
     def register() -> None:
         if gym_id not in gym.registry:
-            gym.register(id=gym_id, entry_point=entry_point)
+            gym.register(id=gym_id, entry_point=entry_point, max_episode_steps=max_episode_steps)
 
     return register
 
@@ -105,18 +105,25 @@ ENVS: dict[str, EnvEntry] = {
     "BlockStack": EnvEntry(
         "ideas/BlockStack-v0",
         BlockStackParameters,
-        _register_own("ideas/BlockStack-v0", "ideas.envs.block_stack:BlockStackEnv"),
+        _register_own("ideas/BlockStack-v0", "ideas.envs.block_stack:BlockStackEnv", 50),
         _env_kwargs,
         lambda p: p.max_episode_steps or max(50, 50 * p.n_blocks),
     ),
     "AntReach": EnvEntry(
         "ideas/AntReach-v0",
         AntReachParameters,
-        _register_own("ideas/AntReach-v0", "ideas.envs.ant_reach:AntReachEnv"),
+        _register_own("ideas/AntReach-v0", "ideas.envs.ant_reach:AntReachEnv", 500),
         _env_kwargs,
         lambda p: p.max_episode_steps,
     ),
 }
+
+
+def register_gymnasium_ids() -> None:
+    """Register this project's envs with gymnasium (``ideas/BlockStack-v0``, 50 steps, and
+    ``ideas/AntReach-v0``, 500 steps), so ``gym.make`` builds them from any gymnasium code."""
+    for name in ("BlockStack", "AntReach"):
+        ENVS[name].register()
 
 
 def entry(name: str) -> EnvEntry:

@@ -70,3 +70,48 @@ def test_rgb_array_render_is_an_image(name, headless_gl):
     assert frame.shape == (480, 480, 3) and frame.dtype == np.uint8
     assert frame.std() > 5  # not a blank image
     env.close()
+
+
+@pytest.mark.parametrize(("gym_id", "steps"), [("ideas/BlockStack-v0", 50), ("ideas/AntReach-v0", 500)])
+def test_importing_the_package_registers_gymnasium_ids_that_pass_the_checker(gym_id, steps, monkeypatch):
+    import gymnasium as gym
+    from gymnasium.utils.env_checker import check_env
+
+    import ideas.envs  # noqa: F401 - the import registers the ids
+
+    monkeypatch.setenv("MUJOCO_GL", "egl")
+    env = gym.make(gym_id)
+    assert env.spec.max_episode_steps == steps
+    check_env(env.unwrapped, skip_render_check=True)
+
+
+def test_stable_baselines3_trains_on_blockstack_through_gymnasium(tmp_path):
+    """Users of other libraries can use the task: SB3's SAC with its HerReplayBuffer runs on the plain id."""
+    sb3 = pytest.importorskip("stable_baselines3", reason="the bench extra (pip install -e '.[bench]') adds SB3")
+    import gymnasium as gym
+
+    import ideas.envs  # noqa: F401
+
+    model = sb3.SAC(
+        "MultiInputPolicy",
+        gym.make("ideas/BlockStack-v0"),
+        replay_buffer_class=sb3.HerReplayBuffer,
+        replay_buffer_kwargs={"n_sampled_goal": 4, "goal_selection_strategy": "future"},
+        learning_starts=100,
+        batch_size=32,
+        policy_kwargs={"net_arch": [32, 32]},
+        seed=0,
+        device="cpu",
+    )
+    model.learn(total_timesteps=300)
+    assert model.num_timesteps == 300 and model.replay_buffer.size() > 0
+
+
+def test_the_adroit_notice_of_gymnasium_robotics_is_silenced():
+    import subprocess
+    import sys
+
+    code = "import ideas.envs, gymnasium_robotics"
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert "AdroitHand" not in result.stderr
