@@ -28,3 +28,7 @@ hydra:
     dir: outputs/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
   sweep:
     dir: multirun/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
+  job_logging:             # log lines go to <run dir>/train.log; the console shows warnings and the progress bar
+    handlers:
+      console:
+        level: WARNING

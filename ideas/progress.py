@@ -1,8 +1,13 @@
-"""The training progress bar (rank 0 only): epoch, env steps, test success rate and steps/s."""
+"""The training progress bar (rank 0 only): epoch, env steps, test success rate and steps/s; each epoch's
+line also goes to the ``ideas`` logger, which Hydra writes to the run directory's ``train.log``."""
 
 from __future__ import annotations
 
+import logging
+
 from tqdm import tqdm
+
+log = logging.getLogger("ideas")
 
 
 class Progress:
@@ -23,9 +28,9 @@ class Progress:
         self.bar.set_description(f"epoch {min(epoch + 1, self.n_epochs)}/{self.n_epochs}")
         self.bar.set_postfix_str(f"steps={env_steps} success={success_rate:.2f} {steps_per_s:.0f} steps/s")
         if self.enabled:
-            self.bar.write(
-                f"epoch {epoch}: env steps {env_steps}, test success {success_rate:.3f}, {steps_per_s:.1f} steps/s"
-            )
+            line = f"epoch {epoch}: env steps {env_steps}, test success {success_rate:.3f}, {steps_per_s:.1f} steps/s"
+            self.bar.write(line)
+            log.info(line)
 
     def close(self) -> None:
         """Finish the bar."""

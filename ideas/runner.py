@@ -5,6 +5,7 @@ Every exit path closes the MLflow run: FINISHED, FAILED on an exception, KILLED 
 
 from __future__ import annotations
 
+import logging
 import shlex
 import signal
 import subprocess
@@ -28,6 +29,8 @@ from ideas.learning_curve import plot_success
 from ideas.progress import Progress
 from ideas.rendering import record_episode
 from ideas.tracking import MlflowTracker, NullTracker, Tracker, mark_run_failed
+
+log = logging.getLogger("ideas")
 
 
 def build_agent(spec: RunSpec) -> Framework:
@@ -97,6 +100,10 @@ def execute(spec: RunSpec, config: dict[str, Any], output_dir: Path, resumed: di
         check_workers_in_sync(agent, tracker)
         if mpi.is_root():
             write_artifacts(agent, spec, history, yaml.safe_dump(config, sort_keys=False), output_dir, tracker)
+            mlflow_settings = spec.run.mlflow
+            for line in summary(history, output_dir, run_id, mlflow_settings.tracking_uri, mlflow_settings.experiment):
+                print(line)
+                log.info(line)
         status = "FINISHED"
         return 0
     except KeyboardInterrupt:
@@ -125,6 +132,20 @@ def execute(spec: RunSpec, config: dict[str, Any], output_dir: Path, resumed: di
         raise
     finally:
         tracker.end(status)
+
+
+def summary(
+    history: list[dict[str, float]], output_dir: Path, run_id: str | None, uri: str, experiment: str
+) -> list[str]:
+    """The lines a finished run ends with: its result and where everything is."""
+    success = history[-1]["test/success_rate"] if history else float("nan")
+    look = f"mlflow ui --backend-store-uri {uri}" if uri.startswith("sqlite:") else f"open {uri}"
+    return [
+        f"finished: test success {success:.3f} at the last evaluation ({len(history)} epochs)",
+        f"  run directory: {output_dir.resolve()} (checkpoint.pt, policy.pt, config.yaml, train.log, curve)",
+        f"  MLflow run:    {run_id} in experiment '{experiment}' of {uri}",
+        f"  look at it:    {look}",
+    ]
 
 
 def interrupted_message(checkpoint_path: Path, output_dir: Path) -> str:

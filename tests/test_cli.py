@@ -110,5 +110,9 @@ def test_mlflow_round_trip(tmp_path, tiny):
     artifacts = {a.path for a in client.list_artifacts(run.info.run_id)}
     assert {"config.yaml", "policy.pt", "learning_curve.png"} <= artifacts
     assert (tmp_path / "out" / "learning_curve.png").stat().st_size > 1000
+    assert f"MLflow run:    {run.info.run_id}" in result.stdout  # the run says where everything is
+    assert f"run directory: {(tmp_path / 'out').resolve()}" in result.stdout
+    log = (tmp_path / "out" / "train.log").read_text()
+    assert "epoch 1: env steps 50" in log and "epoch 2: env steps 100" in log and "finished: test success" in log
     assert len(run.data.tags["git_commit"]) in (40, len("unknown"))
     assert "seed=5" in run.data.tags["command"]

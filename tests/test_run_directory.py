@@ -48,7 +48,8 @@ def test_a_directory_that_holds_a_run_is_refused_to_a_new_one(tmp_path):
     assert codes == [0, 2], outcomes
     refusal = next(err for code, err in outcomes if code == 2)
     errors = [line for line in refusal.splitlines() if line.startswith("error:")]
-    assert len(errors) == 1 and "already holds another run" in errors[0]
+    assert len(errors) == 1, refusal
+    assert "already holds another run" in errors[0] or "is in use by a run that is training" in errors[0]
     (run,) = runs(tmp_path)  # the refused one never started an MLflow run
     assert run.info.status == "FINISHED"
     again = run_train(tmp_path, *TINY, shared, timeout=60)  # a finished run's directory stays its own
@@ -90,10 +91,14 @@ def test_resume_by_run_id_refuses_a_checkpoint_of_another_run(tmp_path):
 
 def test_the_lock_is_exclusive_and_released_with_its_holder(tmp_path):
     lock = claim(tmp_path, resuming=False)
-    with pytest.raises(ConfigError, match="already holds another run"):
+    with pytest.raises(ConfigError, match="is in use by a run that is training"):
         claim(tmp_path, resuming=False)
     script = f"from pathlib import Path; from ideas.run_directory import claim; claim(Path({str(tmp_path)!r}), True)"
     holder = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)
     assert "is still training" in holder.stderr
     lock.close()
     claim(tmp_path, resuming=True).close()  # free again once the holder is gone
+    claim(tmp_path, resuming=False).close()  # a claim whose run never checkpointed may be reused
+    (tmp_path / "checkpoint.pt").write_bytes(b"")
+    with pytest.raises(ConfigError, match="already holds another run"):
+        claim(tmp_path, resuming=False)
