@@ -78,11 +78,6 @@ class HerReplayBuffer:
         self._next = 0
 
     @property
-    def n_transitions(self) -> int:
-        """Transitions currently stored."""
-        return self.n_episodes * self.horizon
-
-    @property
     def nbytes(self) -> int:
         """Bytes of the storage arrays."""
         return sum(a.nbytes for a in (self.observations, self.achieved_goals, self.desired_goals, self.actions))

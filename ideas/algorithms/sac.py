@@ -1,6 +1,6 @@
 """Soft Actor-Critic (Haarnoja et al., 2018) with an ensemble of N critics and a learned temperature.
 
-Equation numbers refer to ``curious_multiple_sac.txt``, Section 2 and eq. (7)-(8).
+Equation numbers refer to *Curious Learning with Multiple Soft Actor-Critics*, Section 2 and eq. (5)-(8).
 """
 
 from __future__ import annotations

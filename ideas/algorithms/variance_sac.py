@@ -1,6 +1,7 @@
 """Variance-driven curious SAC: the critics' disagreement as a bonus in the TD target.
 
-Section 3 of ``curious_multiple_sac.txt``. With N target critics Q̄_i and a' ~ π(·|s'):
+Section 3 of *Curious Learning with Multiple Soft Actor-Critics* (the paper this project's study reproduces;
+equation numbers are the paper's). With N target critics Q̄_i and a' ~ π(·|s'):
 
 * eq. (9)  S = (Var_i Q̄_i(s', a') - Var_min) / (Var_max - Var_min), clipped to [0, 1]
 * eq. (10) y = (1 - λ)·r + γ·(min_i Q̄_i(s', a') - α·log π(a'|s')) + λ·S

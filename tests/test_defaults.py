@@ -1,0 +1,40 @@
+"""One truth for defaults: the YAML files under conf/, the declared dataclasses and the env constructors agree."""
+
+import inspect
+
+import pytest
+
+from ideas import algorithms
+from ideas.config import CONFIG_DIR
+from ideas.envs.ant_reach import AntReachEnv
+from ideas.envs.block_stack import BlockStackEnv
+from ideas.envs.registry import ENVS
+from ideas.settings import RunSettings
+from tests.conftest import compose_spec
+
+ALGORITHMS = sorted(p.stem for p in (CONFIG_DIR / "algorithm").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("name", ALGORITHMS)
+def test_an_algorithm_yaml_sets_exactly_its_declared_defaults(name):
+    spec = compose_spec(f"algorithm={name}")  # FetchReach brings no algorithm settings of its own
+    assert spec.algorithm_hp == algorithms.load(name, None).Hyperparameters()
+
+
+def test_the_run_defaults_of_config_yaml_are_the_declared_ones():
+    assert compose_spec().run == RunSettings()
+
+
+@pytest.mark.parametrize("name", sorted(ENVS))
+def test_an_env_yaml_sets_exactly_its_declared_parameters(name):
+    assert compose_spec(f"env={name}").env_params == ENVS[name].Parameters()
+
+
+@pytest.mark.parametrize(("env", "name"), [(BlockStackEnv, "BlockStack"), (AntReachEnv, "AntReach")])
+def test_env_constructors_default_to_the_declared_parameters(env, name):
+    declared = ENVS[name].Parameters()
+    signature = inspect.signature(env.__init__).parameters
+    shared = [p for p in signature if hasattr(declared, p)]
+    assert shared
+    for parameter in shared:
+        assert signature[parameter].default == getattr(declared, parameter), parameter
