@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import re
 import sys
 from pathlib import Path
@@ -22,7 +23,7 @@ def run_job(cfg: DictConfig) -> int:
     from ideas.config import load_spec
 
     resumed = None
-    output_dir = Path(HydraConfig.get().runtime.output_dir)
+    hydra_dir = output_dir = Path(HydraConfig.get().runtime.output_dir)
     try:
         container = OmegaConf.to_container(cfg, resolve=True)
         container.pop("hydra", None)
@@ -41,6 +42,7 @@ def run_job(cfg: DictConfig) -> int:
         message = str(exc).splitlines()[0]
         if mpi.is_root():
             print(f"error: {message}", file=sys.stderr)
+            remove_unused_output_dir(hydra_dir)
         return EXIT_BAD_INPUT
     from ideas.runner import execute
 
@@ -49,6 +51,23 @@ def run_job(cfg: DictConfig) -> int:
     finally:
         if lock is not None:
             lock.close()
+
+
+HYDRA_FILES = {".hydra", "train.log"}
+
+
+def remove_unused_output_dir(directory: Path) -> None:
+    """Remove the folder Hydra made for a rejected command if it holds only Hydra's own files (and its
+    ``outputs/<date>`` parent and ``outputs`` if they are left empty), so bad input leaves nothing behind."""
+    import shutil
+
+    if not directory.is_dir() or not {p.name for p in directory.iterdir()} <= HYDRA_FILES:
+        return
+    shutil.rmtree(directory, ignore_errors=True)
+    if directory.parent.parent.name in ("outputs", "multirun"):
+        with contextlib.suppress(OSError):
+            directory.parent.rmdir()
+            directory.parent.parent.rmdir()
 
 
 def claim_on_root(output_dir: Path, resuming: bool) -> IO[str] | None:

@@ -1,10 +1,14 @@
 """The command line: bad input fails fast with one line; a run is recorded in MLflow and read back."""
 
+import os
+import subprocess
+import sys
+
 import pytest
 import torch
 from mlflow.tracking import MlflowClient
 
-from tests.conftest import experiment_id, run_train, tracking_uri
+from tests.conftest import TRAIN, experiment_id, run_train, tracking_uri
 
 
 @pytest.mark.parametrize(
@@ -116,3 +120,11 @@ def test_mlflow_round_trip(tmp_path, tiny):
     assert "epoch 1: env steps 50" in log and "epoch 2: env steps 100" in log and "finished: test success" in log
     assert len(run.data.tags["git_commit"]) in (40, len("unknown"))
     assert "seed=5" in run.data.tags["command"]
+
+
+def test_a_rejected_command_leaves_no_output_folder_behind(tmp_path):
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    cmd = [sys.executable, str(TRAIN), "algorithm.gamma=2", f"mlflow.tracking_uri={tracking_uri(tmp_path)}"]
+    result = subprocess.run(cmd, capture_output=True, text=True, timeout=60, cwd=tmp_path, env=env)
+    assert result.returncode == 2
+    assert list(tmp_path.iterdir()) == []  # neither outputs/<date>/<time>/ nor an MLflow store
