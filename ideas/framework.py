@@ -44,6 +44,11 @@ class FrameworkHyperparameters:
     batch_size: int = hyper(256, "transitions per gradient step", low=1)
     buffer_size: int = hyper(1_000_000, "replay capacity in transitions (per worker)", low=1)
     her_k: int = hyper(4, "HER 'future' goals per real goal; relabel probability k/(k+1)", low=0)
+    her_priority: str = hyper(
+        "uniform",
+        "episode replay: uniform, or energy (episodes whose achieved goals gained energy, Zhao & Tresp 2018)",
+        choices=("uniform", "energy"),
+    )
     updates_per_step: float = hyper(1.0, "gradient steps per env step (per worker)", low=0.0, low_open=True)
     norm_clip: float = hyper(5.0, "normalised observations and goals are clipped to ±norm_clip", low=0.0, low_open=True)
     random_eps: float = hyper(
@@ -127,6 +132,8 @@ class Framework(abc.ABC):
             her_k=hp.her_k,
             reward_fn=lambda achieved, desired: reward_fn(achieved, desired, None),
             rng=self.rng,
+            priority=hp.her_priority,
+            dt=float(getattr(self.env.unwrapped, "dt", 1.0)),
         )
         self.env_steps = 0
         self.epoch = 0

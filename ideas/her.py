@@ -8,6 +8,26 @@ from dataclasses import dataclass
 import numpy as np
 
 RewardFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
+GRAVITY = 9.81
+ENERGY_CLIP = 0.5  # the clip of a transition's energy gain (Zhao & Tresp, 2018)
+
+
+def trajectory_energy(achieved_goals: np.ndarray, dt: float, clip: float = ENERGY_CLIP) -> float:
+    """The energy-based priority of one episode (Zhao & Tresp, 2018, "Energy-Based Hindsight Experience
+    Prioritization"): how much energy its achieved goals gained.
+
+    Args:
+        achieved_goals: (T+1, 3·k), the xyz positions of the k points a goal names (gripper, blocks, torso).
+        dt: seconds per env step.
+
+    Returns:
+        Σ_t Σ_points clip(E_t - E_{t-1}, 0, clip), with E_t = g·z_t + ½·|v_t|² and v_t = (p_t - p_{t-1}) / dt
+        per unit mass; episodes whose objects were never moved score 0.
+    """
+    points = achieved_goals.reshape(achieved_goals.shape[0], -1, 3).astype(np.float64)
+    velocity = np.diff(points, axis=0) / dt  # (T, k, 3)
+    energy = GRAVITY * points[1:, :, 2] + 0.5 * np.square(velocity).sum(-1)  # (T, k)
+    return float(np.clip(np.diff(energy, axis=0), 0.0, clip).sum())
 
 
 @dataclass
@@ -57,6 +77,8 @@ class HerReplayBuffer:
         her_k: int,
         reward_fn: RewardFn,
         rng: np.random.Generator,
+        priority: str = "uniform",
+        dt: float = 1.0,
     ) -> None:
         """Args:
         capacity: transitions kept; rounded down to whole episodes (at least one).
@@ -64,6 +86,10 @@ class HerReplayBuffer:
         her_k: relabelled goals per real goal; relabel probability k / (k + 1).
         reward_fn: the env's vectorised ``compute_reward`` (achieved (B, g), desired (B, g)) -> (B,).
         rng: source of the sampling randomness.
+        priority: ``uniform`` episodes, or ``energy``: episodes drawn in proportion to
+            :func:`trajectory_energy` (goals must be stacks of xyz points), so that the few episodes in which
+            an object moved are replayed more often than the many in which it stood still.
+        dt: seconds per env step, for the energy's velocities.
         """
         self.horizon = horizon
         self.max_episodes = max(1, capacity // horizon)
@@ -74,6 +100,9 @@ class HerReplayBuffer:
         self.achieved_goals = np.zeros((self.max_episodes, horizon + 1, goal_dim), np.float32)
         self.desired_goals = np.zeros((self.max_episodes, horizon, goal_dim), np.float32)
         self.actions = np.zeros((self.max_episodes, horizon, act_dim), np.float32)
+        self.priority = priority
+        self.dt = dt
+        self.energy = np.zeros(self.max_episodes, np.float64)
         self.n_episodes = 0
         self._next = 0
 
@@ -100,6 +129,8 @@ class HerReplayBuffer:
         for name in ("observations", "achieved_goals", "desired_goals", "actions"):
             getattr(self, name)[:n] = np.asarray(state[name])
         self.n_episodes, self._next = n, int(state["next"])
+        if self.priority == "energy":
+            self.energy[:n] = [trajectory_energy(a, self.dt) for a in self.achieved_goals[:n]]
 
     def store(self, episode: Episode) -> None:
         """Write one episode, overwriting the oldest when full."""
@@ -108,15 +139,26 @@ class HerReplayBuffer:
         self.achieved_goals[i] = episode.achieved_goals
         self.desired_goals[i] = episode.desired_goals
         self.actions[i] = episode.actions
+        if self.priority == "energy":
+            self.energy[i] = trajectory_energy(episode.achieved_goals, self.dt)
         self._next = (i + 1) % self.max_episodes
         self.n_episodes = min(self.n_episodes + 1, self.max_episodes)
+
+    def _sample_episodes(self, batch_size: int) -> np.ndarray:
+        """(B,) episode indices: uniform, or in proportion to their energy (uniform while all are 0)."""
+        n = self.n_episodes
+        energy = self.energy[:n]
+        if self.priority != "energy" or not energy.any():
+            return self.rng.integers(0, n, batch_size)
+        cumulative = np.cumsum(energy)
+        return np.searchsorted(cumulative, self.rng.random(batch_size) * cumulative[-1], side="right")
 
     def sample(self, batch_size: int) -> Transitions:
         """Sample transitions uniformly; with probability k/(k+1) the goal becomes an achieved goal of the
         same episode at a future step t' in [t+1, T], and the reward is recomputed for it."""
         if self.n_episodes == 0:
             raise RuntimeError("cannot sample from an empty replay buffer")
-        ep = self.rng.integers(0, self.n_episodes, batch_size)
+        ep = self._sample_episodes(batch_size)
         t = self.rng.integers(0, self.horizon, batch_size)
         relabel = self.rng.random(batch_size) < self.future_p
         future_t = t + 1 + (self.rng.random(batch_size) * (self.horizon - t)).astype(np.int64)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from ideas.envs.registry import make_env
-from ideas.her import Episode, HerReplayBuffer
+from ideas.her import Episode, HerReplayBuffer, trajectory_energy
 from tests.conftest import compose_spec
 
 T = 10
@@ -99,3 +99,41 @@ def test_rewards_equal_the_envs_own_compute_reward():
 
 def buffer_episode(buffer: HerReplayBuffer) -> Episode:
     return Episode(buffer.observations[0], buffer.achieved_goals[0], buffer.desired_goals[0], buffer.actions[0])
+
+
+def test_trajectory_energy_by_hand():
+    """A point lifted 0.1 m in one step (dt = 1 s): E = 0, g·0.1 + ½·0.1², g·0.1; gains 0.986 then none."""
+    lifted = np.array([[0, 0, 0.0], [0, 0, 0.0], [0, 0, 0.1], [0, 0, 0.1]])
+    assert trajectory_energy(lifted, dt=1.0, clip=2.0) == pytest.approx(9.81 * 0.1 + 0.5 * 0.01)
+    assert trajectory_energy(lifted, dt=1.0) == pytest.approx(0.5)  # each transition's gain clipped at 0.5
+    still = np.tile([[1.0, 2.0, 0.4, 1.0, 2.5, 0.4]], (5, 1))  # two points that never move
+    assert trajectory_energy(still, dt=0.04) == 0.0
+
+
+def test_energy_priority_replays_the_episodes_in_which_something_moved():
+    def episode(label: float, moved: bool) -> Episode:
+        achieved = np.zeros((T + 1, 3), np.float32)
+        if moved:
+            achieved[:, 0] = np.linspace(0.0, 0.2, T + 1)
+        return Episode(
+            observations=np.full((T + 1, 2), label, np.float32),
+            achieved_goals=achieved,
+            desired_goals=np.ones((T, 3), np.float32),
+            actions=np.zeros((T, 1), np.float32),
+        )
+
+    rng = np.random.default_rng(0)
+    uniform = HerReplayBuffer(100 * T, T, 2, 3, 1, 4, reward_fn, rng)
+    energy = HerReplayBuffer(100 * T, T, 2, 3, 1, 4, reward_fn, rng, priority="energy", dt=0.04)
+    for buffer in (uniform, energy):
+        for label in (0.0, 1.0, 2.0):
+            buffer.store(episode(label, moved=False))
+    labels = energy.sample(3000).observations[:, 0]
+    assert all(abs(np.mean(labels == k) - 1 / 3) < 0.05 for k in (0, 1, 2))  # nothing moved yet: uniform
+    for buffer in (uniform, energy):
+        buffer.store(episode(9.0, moved=True))
+    assert np.mean(uniform.sample(4000).observations[:, 0] == 9.0) == pytest.approx(0.25, abs=0.03)
+    assert np.all(energy.sample(4000).observations[:, 0] == 9.0)  # only the moving episode has energy
+    restored = HerReplayBuffer(100 * T, T, 2, 3, 1, 4, reward_fn, rng, priority="energy", dt=0.04)
+    restored.load_state_dict(energy.state_dict())
+    np.testing.assert_allclose(restored.energy, energy.energy)

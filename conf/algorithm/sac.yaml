@@ -13,6 +13,7 @@ hidden: [256, 256, 256]
 batch_size: 256
 buffer_size: 1000000
 her_k: 4
+her_priority: uniform   # uniform | energy (replay episodes whose achieved goals gained energy)
 updates_per_step: 1.0
 norm_clip: 5.0
 random_eps: 0.0       # probability of a uniformly random rollout action (exploration)
