@@ -12,22 +12,32 @@ GRAVITY = 9.81
 ENERGY_CLIP = 0.5  # the clip of a transition's energy gain (Zhao & Tresp, 2018)
 
 
-def trajectory_energy(achieved_goals: np.ndarray, dt: float, clip: float = ENERGY_CLIP) -> float:
+def trajectory_energy(achieved_goals: np.ndarray, dt: float, clip: float = ENERGY_CLIP) -> np.ndarray:
     """The energy-based priority of one episode (Zhao & Tresp, 2018, "Energy-Based Hindsight Experience
-    Prioritization"): how much energy its achieved goals gained.
+    Prioritization"): how much energy each point its achieved goals name gained.
 
     Args:
         achieved_goals: (T+1, 3·k), the xyz positions of the k points a goal names (gripper, blocks, torso).
         dt: seconds per env step.
 
     Returns:
-        Σ_t Σ_points clip(E_t - E_{t-1}, 0, clip), with E_t = g·z_t + ½·|v_t|² and v_t = (p_t - p_{t-1}) / dt
-        per unit mass; episodes whose objects were never moved score 0.
+        (k,) per point Σ_t clip(E_t - E_{t-1}, 0, clip), with E_t = g·z_t + ½·|v_t|² and
+        v_t = (p_t - p_{t-1}) / dt per unit mass; a point that never moved scores 0.
     """
     points = achieved_goals.reshape(achieved_goals.shape[0], -1, 3).astype(np.float64)
     velocity = np.diff(points, axis=0) / dt  # (T, k, 3)
     energy = GRAVITY * points[1:, :, 2] + 0.5 * np.square(velocity).sum(-1)  # (T, k)
-    return float(np.clip(np.diff(energy, axis=0), 0.0, clip).sum())
+    return np.clip(np.diff(energy, axis=0), 0.0, clip).sum(0)
+
+
+def episode_priorities(energies: np.ndarray) -> np.ndarray:
+    """(E,) replay weights from per-point energies (E, k): Σ_points energy / (mean energy of that point).
+
+    Each point counts on its own scale, so a gripper that moves in every episode does not drown a block that
+    moves in a few; with one point this is plain energy-proportional replay.
+    """
+    means = energies.mean(0)
+    return (energies / np.where(means > 0.0, means, 1.0)).sum(1)
 
 
 @dataclass
@@ -87,8 +97,9 @@ class HerReplayBuffer:
         reward_fn: the env's vectorised ``compute_reward`` (achieved (B, g), desired (B, g)) -> (B,).
         rng: source of the sampling randomness.
         priority: ``uniform`` episodes, or ``energy``: episodes drawn in proportion to
-            :func:`trajectory_energy` (goals must be stacks of xyz points), so that the few episodes in which
-            an object moved are replayed more often than the many in which it stood still.
+            :func:`episode_priorities` of their :func:`trajectory_energy` (goals must be stacks of xyz
+            points), so that the few episodes in which an object moved are replayed more often than the many
+            in which it stood still.
         dt: seconds per env step, for the energy's velocities.
         """
         self.horizon = horizon
@@ -102,7 +113,7 @@ class HerReplayBuffer:
         self.actions = np.zeros((self.max_episodes, horizon, act_dim), np.float32)
         self.priority = priority
         self.dt = dt
-        self.energy = np.zeros(self.max_episodes, np.float64)
+        self.energy = np.zeros((self.max_episodes, goal_dim // 3), np.float64)
         self.n_episodes = 0
         self._next = 0
 
@@ -145,12 +156,12 @@ class HerReplayBuffer:
         self.n_episodes = min(self.n_episodes + 1, self.max_episodes)
 
     def _sample_episodes(self, batch_size: int) -> np.ndarray:
-        """(B,) episode indices: uniform, or in proportion to their energy (uniform while all are 0)."""
+        """(B,) episode indices: uniform, or in proportion to :func:`episode_priorities` (uniform while no
+        point has moved)."""
         n = self.n_episodes
-        energy = self.energy[:n]
-        if self.priority != "energy" or not energy.any():
+        if self.priority != "energy" or not self.energy[:n].any():
             return self.rng.integers(0, n, batch_size)
-        cumulative = np.cumsum(energy)
+        cumulative = np.cumsum(episode_priorities(self.energy[:n]))
         return np.searchsorted(cumulative, self.rng.random(batch_size) * cumulative[-1], side="right")
 
     def sample(self, batch_size: int) -> Transitions:

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from ideas.envs.registry import make_env
-from ideas.her import Episode, HerReplayBuffer, trajectory_energy
+from ideas.her import Episode, HerReplayBuffer, episode_priorities, trajectory_energy
 from tests.conftest import compose_spec
 
 T = 10
@@ -104,10 +104,17 @@ def buffer_episode(buffer: HerReplayBuffer) -> Episode:
 def test_trajectory_energy_by_hand():
     """A point lifted 0.1 m in one step (dt = 1 s): E = 0, g·0.1 + ½·0.1², g·0.1; gains 0.986 then none."""
     lifted = np.array([[0, 0, 0.0], [0, 0, 0.0], [0, 0, 0.1], [0, 0, 0.1]])
-    assert trajectory_energy(lifted, dt=1.0, clip=2.0) == pytest.approx(9.81 * 0.1 + 0.5 * 0.01)
-    assert trajectory_energy(lifted, dt=1.0) == pytest.approx(0.5)  # each transition's gain clipped at 0.5
+    assert trajectory_energy(lifted, dt=1.0, clip=2.0) == pytest.approx([9.81 * 0.1 + 0.5 * 0.01])
+    assert trajectory_energy(lifted, dt=1.0) == pytest.approx([0.5])  # each transition's gain clipped at 0.5
     still = np.tile([[1.0, 2.0, 0.4, 1.0, 2.5, 0.4]], (5, 1))  # two points that never move
-    assert trajectory_energy(still, dt=0.04) == 0.0
+    np.testing.assert_array_equal(trajectory_energy(still, dt=0.04), [0.0, 0.0])
+
+
+def test_priorities_weigh_each_point_on_its_own_scale():
+    """A gripper with energy 10 in every episode, a block with energy 1 in one of four: that episode gets
+    10/10 + 1/0.25 = 5, the others 1 each (the gripper alone would make them all equal)."""
+    energies = np.array([[10.0, 0.0], [10.0, 1.0], [10.0, 0.0], [10.0, 0.0]])
+    np.testing.assert_allclose(episode_priorities(energies), [1.0, 5.0, 1.0, 1.0])
 
 
 def test_energy_priority_replays_the_episodes_in_which_something_moved():
