@@ -13,7 +13,7 @@ from ideas.framework import Framework
 from ideas.hyperparameters import ConfigError, flatten, parse
 from ideas.settings import RunSettings
 
-CONFIG_DIR = Path(__file__).resolve().parent.parent / "conf"
+CONFIG_DIR = Path(__file__).resolve().parent / "conf"  # the one config folder; installed with the package
 
 
 @dataclass(frozen=True)

@@ -35,7 +35,7 @@ EVAL_SEED_OFFSET = 100_000
 @dataclass(frozen=True)
 class FrameworkHyperparameters:
     """Hyperparameters every plugin inherits: discount, network width, replay, relabelling, normalisation,
-    exploration and update schedule. An environment's config may set any of these (``conf/env/*.yaml``), so
+    exploration and update schedule. An environment's config may set any of these (``ideas/conf/env/*.yaml``), so
     every plugin accepts the settings an environment brings."""
 
     gamma: float = hyper(0.95, "discount factor γ", low=0.0, high=1.0, low_open=True, high_open=True)

@@ -1,4 +1,4 @@
-"""One truth for defaults: the YAML files under conf/, the declared dataclasses and the env constructors agree."""
+"""One truth for defaults: the YAML files under ideas/conf/, the declared dataclasses and the env constructors agree."""
 
 import inspect
 

@@ -11,8 +11,6 @@ from typing import Any
 from ideas.study.declaration import Study, matches
 from ideas.study.records import RunRecord, export_finished, study_runs
 
-TRAIN = Path(__file__).resolve().parents[2] / "experiment" / "train.py"
-
 
 def runs_of(runs: list[RunRecord], study: Study, env: str, config: str) -> dict[int, RunRecord]:
     """Seed -> run for the finished runs of ``config`` on ``env`` (the latest one if a seed ran twice)."""
@@ -43,11 +41,13 @@ def plan(
 
 
 def multirun_command(study: Study, env: str, config: str, seeds: list[int], tracking_uri: str) -> list[str]:
-    """The ``experiment/train.py -m ...`` command line that runs ``seeds`` of ``config`` on ``env``."""
+    """The ``python -m ideas.train -m ...`` command line (the package's entry point, so an installed package
+    needs no checkout) that runs ``seeds`` of ``config`` on ``env``."""
     overrides = [f"{k}={_text(v)}" for k, v in study.overrides(env, config).items()]
     return [
         sys.executable,
-        str(TRAIN),
+        "-m",
+        "ideas.train",
         "-m",
         *overrides,
         f"mlflow.tracking_uri={tracking_uri}",

@@ -1,6 +1,6 @@
 # @package _global_
 # gymnasium-robotics FetchPush-v4: push a block to a goal on the table (the reference for BlockStack's pushing).
-# Brings BlockStack's run settings (see conf/env/BlockStack.yaml and docs/tuning.md).
+# Brings BlockStack's run settings (see ideas/conf/env/BlockStack.yaml and docs/tuning.md).
 env:
   name: FetchPush
   max_episode_steps: 50

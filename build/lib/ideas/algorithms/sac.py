@@ -1,0 +1,141 @@
+"""Soft Actor-Critic (Haarnoja et al., 2018) with an ensemble of N critics and a learned temperature.
+
+Equation numbers refer to *Curious Learning with Multiple Soft Actor-Critics*, Section 2 and eq. (5)-(8).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass
+
+import torch
+from torch import nn
+
+from ideas.framework import Batch, EnvFactory, Framework, FrameworkHyperparameters
+from ideas.hyperparameters import hyper
+from ideas.networks import CriticEnsemble, SquashedGaussianActor
+from ideas.settings import RunSettings
+
+
+@dataclass(frozen=True)
+class SACHyperparameters(FrameworkHyperparameters):
+    """SAC's hyperparameters (plus the framework's replay and schedule settings)."""
+
+    n_critics: int = hyper(2, "critics in the ensemble; their minimum forms the target", low=1)
+    tau: float = hyper(0.05, "Polyak rate of the target critics", low=0.0, high=1.0, low_open=True)
+    actor_lr: float = hyper(1e-3, "Adam learning rate of the actor", low=0.0, low_open=True)
+    critic_lr: float = hyper(1e-3, "Adam learning rate of the critics", low=0.0, low_open=True)
+    alpha_lr: float = hyper(1e-3, "Adam learning rate of log α", low=0.0, low_open=True)
+    alpha: float = hyper(0.1, "initial temperature α (fixed if learn_alpha=false)", low=0.0, low_open=True)
+    learn_alpha: bool = hyper(True, "learn α towards the target entropy -dim(A)")
+
+
+class Temperature(nn.Module):
+    """The entropy temperature α = exp(log α), learned or fixed."""
+
+    def __init__(self, initial: float, learnable: bool) -> None:
+        super().__init__()
+        self.log_alpha = nn.Parameter(torch.tensor(math.log(initial)), requires_grad=learnable)
+
+    @property
+    def alpha(self) -> torch.Tensor:
+        """α as a 0-d tensor."""
+        return self.log_alpha.exp()
+
+
+class SAC(Framework):
+    """SAC with ``n_critics`` target critics whose minimum is bootstrapped (eq. 8)."""
+
+    Hyperparameters = SACHyperparameters
+    hp: SACHyperparameters
+
+    def __init__(self, make_env: EnvFactory, hp: SACHyperparameters, run: RunSettings) -> None:
+        super().__init__(make_env, hp, run)
+        self.actor = SquashedGaussianActor(self.input_dim, self.act_dim, hp.hidden).to(self.device)
+        self.critics = CriticEnsemble(hp.n_critics, self.input_dim, self.act_dim, hp.hidden).to(self.device)
+        self.target_critics = copy.deepcopy(self.critics).requires_grad_(False)
+        self.temperature = Temperature(hp.alpha, hp.learn_alpha).to(self.device)
+        self.target_entropy = -float(self.act_dim)
+        self.actor_optimizer = torch.optim.Adam(self.actor.parameters(), lr=hp.actor_lr)
+        self.critic_optimizer = torch.optim.Adam(self.critics.parameters(), lr=hp.critic_lr)
+        self.alpha_optimizer = torch.optim.Adam(self.temperature.parameters(), lr=hp.alpha_lr)
+
+    def modules(self) -> dict[str, nn.Module]:
+        """Actor, critics, target critics and temperature."""
+        return {
+            "actor": self.actor,
+            "critics": self.critics,
+            "target_critics": self.target_critics,
+            "temperature": self.temperature,
+        }
+
+    def policy_state(self) -> dict[str, torch.Tensor]:
+        """The actor's weights."""
+        return {f"actor.{k}": v for k, v in self.actor.state_dict().items()}
+
+    def act(self, inputs: torch.Tensor, deterministic: bool) -> torch.Tensor:
+        """Sample (or, deterministically, tanh of the mean) actions (B, act_dim)."""
+        return self.actor(inputs, deterministic)[0]
+
+    def train(self, batch: Batch) -> dict[str, torch.Tensor]:
+        """One SAC update: critics on the soft TD target, then actor and α, then the target critics."""
+        next_q, next_log_prob = self.next_action_values(batch.next_inputs)
+        target = self.soft_target(batch.rewards, next_q, next_log_prob)
+        metrics = self.update_critics(batch, target)
+        metrics |= self.update_actor_and_temperature(batch)
+        self.update_target_critics()
+        return metrics
+
+    # --------------------------------------------------------------- the pieces of an update
+    @torch.no_grad()
+    def next_action_values(self, next_inputs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """a' ~ π(·|s') and the target critics' values of it.
+
+        Args:
+            next_inputs: (B, input_dim).
+
+        Returns:
+            Q̄_i(s', a') as (N, B) and log π(a'|s') as (B,).
+        """
+        next_actions, next_log_prob = self.actor(next_inputs)
+        return self.target_critics(next_inputs, next_actions), next_log_prob
+
+    def soft_target(self, rewards: torch.Tensor, next_q: torch.Tensor, next_log_prob: torch.Tensor) -> torch.Tensor:
+        """The soft TD target y (B,) from rewards r (B,), Q̄_i(s', a') (N, B) and log π(a'|s') (B,)."""
+        alpha = self.temperature.alpha.detach()
+        # eq. (8): y = r + γ·(min_i Q̄_i(s', a') - α·log π(a'|s')),  a' ~ π(·|s')
+        return rewards + self.hp.gamma * (next_q.min(0).values - alpha * next_log_prob)
+
+    def update_critics(self, batch: Batch, target: torch.Tensor) -> dict[str, torch.Tensor]:
+        """Minimise eq. (5) of every critic towards ``target`` (B,); logs the loss averaged over the critics.
+
+        The optimised loss is the sum over critics, so each critic gets the gradient of its own eq. (5).
+        """
+        q = self.critics(batch.inputs, batch.actions)
+        # eq. (5): J_Q = E[(y - Q_i(s, a))²] for each critic i, shape (N,)
+        per_critic = 0.5 * (q - target).pow(2).mean(1)
+        self.optimize(self.critic_optimizer, per_critic.sum())
+        return {"critic_loss": per_critic.detach().mean(), "q_mean": q.detach().mean()}
+
+    def update_actor_and_temperature(self, batch: Batch) -> dict[str, torch.Tensor]:
+        """Minimise eq. (6) for the actor, then move α so the entropy approaches -dim(A)."""
+        actions, log_prob = self.actor(batch.inputs)
+        self.critics.requires_grad_(False)
+        q = self.critics(batch.inputs, actions).min(0).values
+        self.critics.requires_grad_(True)
+        alpha = self.temperature.alpha.detach()
+        # eq. (6): J_π = E[α·log π(a|s) - min_i Q_i(s, a)],  a = tanh(μ + σ·ε)
+        actor_loss = (alpha * log_prob - q).mean()
+        self.optimize(self.actor_optimizer, actor_loss)
+        if self.hp.learn_alpha:
+            # J(α) = E[-log α·(log π(a|s) + H_target)]: α grows while the entropy is below the target
+            alpha_loss = -(self.temperature.log_alpha * (log_prob.detach() + self.target_entropy)).mean()
+            self.optimize(self.alpha_optimizer, alpha_loss)
+        return {"actor_loss": actor_loss.detach(), "alpha": alpha, "entropy": -log_prob.detach().mean()}
+
+    @torch.no_grad()
+    def update_target_critics(self) -> None:
+        """Polyak averaging Q̄ <- (1 - τ)·Q̄ + τ·Q."""
+        for target, online in zip(self.target_critics.parameters(), self.critics.parameters(), strict=True):
+            target.lerp_(online, self.hp.tau)

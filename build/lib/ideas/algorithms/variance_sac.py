@@ -1,0 +1,126 @@
+"""Variance-driven curious SAC: the critics' disagreement as a bonus in the TD target.
+
+Section 3 of *Curious Learning with Multiple Soft Actor-Critics* (the paper this project's study reproduces;
+equation numbers are the paper's). With N target critics Q̄_i and a' ~ π(·|s'):
+
+* eq. (9)  S = (Var_i Q̄_i(s', a') - Var_min) / (Var_max - Var_min), clipped to [0, 1]
+* eq. (10) y = (1 - λ)·r + γ·(min_i Q̄_i(s', a') - α·log π(a'|s')) + λ·S
+* eq. (11) y = r + γ·min_i Q̄_i(s', a') + (1 - λ)·γ·α·H + λ·S,  H ≈ -log π(a'|s')
+
+Only :meth:`VarianceSAC.train` differs from SAC; everything else is inherited.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from ideas import mpi
+from ideas.algorithms.sac import SAC, SACHyperparameters
+from ideas.framework import Batch, EnvFactory
+from ideas.hyperparameters import hyper
+from ideas.settings import RunSettings
+
+EPS = 1e-8
+
+
+@dataclass(frozen=True)
+class VarianceSACHyperparameters(SACHyperparameters):
+    """SAC's hyperparameters plus the curiosity bonus; four critics by default, as in the paper."""
+
+    n_critics: int = hyper(4, "critics in the ensemble; their variance is the curiosity signal", low=2)
+    lam: float = hyper(0.1, "λ, weight of the curiosity bonus S against the reward", low=0.0, high=1.0)
+    target: str = hyper("eq10", "TD target with the bonus: eq10 or eq11 of the paper", choices=("eq10", "eq11"))
+    var_momentum: float = hyper(
+        0.99, "EMA momentum of the Var_min / Var_max estimates (0: last batch only)", low=0.0, high=1.0, high_open=True
+    )
+
+
+class VarianceRange:
+    """Running estimates Var_min and Var_max of the critics' variance, and the normalisation of eq. (9).
+
+    Choice: an exponential moving average of each batch's minimum and maximum variance, with momentum
+    ``var_momentum`` (initialised by the first batch). Running extremes would freeze on the large
+    variances of the first updates, when the critics are random, and make S ≈ 0 for the rest of training;
+    the EMA follows the scale of the variance as the critics learn, while a momentum near 1 keeps S
+    comparable between consecutive batches. With several workers, the batch minimum and maximum are
+    combined (min / max) over all workers first, so every worker normalises S the same way.
+    """
+
+    def __init__(self, momentum: float) -> None:
+        self.momentum = momentum
+        self.low = 0.0
+        self.high = 0.0
+        self.initialised = False
+
+    def update(self, variance: torch.Tensor) -> None:
+        """Fold a batch of variances (B,) into the estimates."""
+        low = mpi.allreduce_min(np.array([variance.min().item()]))[0]
+        high = mpi.allreduce_max(np.array([variance.max().item()]))[0]
+        if not self.initialised:
+            self.low, self.high, self.initialised = float(low), float(high), True
+            return
+        m = self.momentum
+        self.low = m * self.low + (1.0 - m) * float(low)
+        self.high = m * self.high + (1.0 - m) * float(high)
+
+    def state_dict(self) -> dict[str, float | bool]:
+        """The estimates, for checkpoints."""
+        return {"low": self.low, "high": self.high, "initialised": self.initialised}
+
+    def load_state_dict(self, state: dict[str, float | bool]) -> None:
+        """Restore :meth:`state_dict`."""
+        self.low, self.high, self.initialised = float(state["low"]), float(state["high"]), bool(state["initialised"])
+
+    def normalise(self, variance: torch.Tensor) -> torch.Tensor:
+        """eq. (9): S = (Var - Var_min) / (Var_max - Var_min) in [0, 1]; 0 when Var ≤ Var_min = Var_max.
+
+        Before the first :meth:`update` the range is [0, 0]: S is 0 for zero variance and 1 otherwise.
+        """
+        span = max(self.high - self.low, EPS)
+        return ((variance - self.low) / span).clamp(0.0, 1.0)
+
+
+class VarianceSAC(SAC):
+    """SAC whose TD target carries the normalised variance of its N target critics as a curiosity bonus."""
+
+    Hyperparameters = VarianceSACHyperparameters
+    hp: VarianceSACHyperparameters
+
+    def __init__(self, make_env: EnvFactory, hp: VarianceSACHyperparameters, run: RunSettings) -> None:
+        super().__init__(make_env, hp, run)
+        self.variance_range = VarianceRange(hp.var_momentum)
+
+    def train(self, batch: Batch) -> dict[str, torch.Tensor]:
+        """One update with the curious TD target of eq. (10) or eq. (11)."""
+        next_q, next_log_prob = self.next_action_values(batch.next_inputs)
+        variance = next_q.var(0, correction=0)
+        self.variance_range.update(variance)
+        curiosity = self.variance_range.normalise(variance)
+        target = self.curious_target(batch.rewards, next_q, next_log_prob, curiosity)
+        metrics = self.update_critics(batch, target)
+        metrics |= self.update_actor_and_temperature(batch)
+        self.update_target_critics()
+        metrics |= {
+            "q_variance": variance.mean(),
+            "curiosity_S": curiosity.mean(),
+            "var_min": torch.tensor(self.variance_range.low),
+            "var_max": torch.tensor(self.variance_range.high),
+        }
+        return metrics
+
+    def curious_target(
+        self, rewards: torch.Tensor, next_q: torch.Tensor, next_log_prob: torch.Tensor, curiosity: torch.Tensor
+    ) -> torch.Tensor:
+        """The TD target y (B,) from rewards r (B,), Q̄_i(s', a') (N, B), log π(a'|s') (B,) and S (B,)."""
+        lam, gamma = self.hp.lam, self.hp.gamma
+        alpha = self.temperature.alpha.detach()
+        min_q = next_q.min(0).values
+        if self.hp.target == "eq10":
+            # eq. (10): y = (1 - λ)·r + γ·(min_i Q̄_i - α·log π(a'|s')) + λ·S
+            return (1.0 - lam) * rewards + gamma * (min_q - alpha * next_log_prob) + lam * curiosity
+        # eq. (11): y = r + γ·min_i Q̄_i + (1 - λ)·γ·α·H + λ·S,  H = -log π(a'|s')
+        entropy = -next_log_prob
+        return rewards + gamma * min_q + (1.0 - lam) * gamma * alpha * entropy + lam * curiosity

@@ -1,0 +1,182 @@
+"""The command-line entry: Hydra config in, validated run out, one clear line on bad input."""
+
+from __future__ import annotations
+
+import contextlib
+import re
+import sys
+from pathlib import Path
+from typing import IO
+
+from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
+
+from ideas import mpi
+from ideas.exit_codes import EXIT_BAD_INPUT
+from ideas.hyperparameters import ConfigError
+
+
+def run_job(cfg: DictConfig) -> int:
+    """Validate ``cfg`` and train; returns the exit code (2 for bad input, before any env or MLflow run)."""
+    from hydra.core.hydra_config import HydraConfig
+
+    from ideas.config import load_spec
+
+    resumed = None
+    hydra_dir = output_dir = Path(HydraConfig.get().runtime.output_dir)
+    try:
+        container = OmegaConf.to_container(cfg, resolve=True)
+        container.pop("hydra", None)
+        if container.get("resume"):
+            from ideas.resume import prepare
+
+            container, resumed = prepare(container, list(HydraConfig.get().overrides.task))
+            output_dir = Path(resumed["run_dir"])
+        spec = load_spec(container)
+        check_writable(output_dir)
+        check_tracking(spec.run.mlflow.tracking_uri, spec.run.mlflow.experiment)
+        if spec.run.video:
+            check_video()
+        lock = claim_on_root(output_dir, resuming=resumed is not None)
+    except (ConfigError, OmegaConfBaseException) as exc:
+        message = str(exc).splitlines()[0]
+        if mpi.is_root():
+            print(f"error: {message}", file=sys.stderr)
+            remove_unused_output_dir(hydra_dir)
+        return EXIT_BAD_INPUT
+    from ideas.runner import execute
+
+    try:
+        return execute(spec, container, output_dir, resumed)
+    finally:
+        if lock is not None:
+            lock.close()
+
+
+HYDRA_FILES = {".hydra", "train.log"}
+
+
+def remove_unused_output_dir(directory: Path) -> None:
+    """Remove the folder Hydra made for a rejected command if it holds only Hydra's own files (and its
+    ``outputs/<date>`` parent and ``outputs`` if they are left empty), so bad input leaves nothing behind."""
+    import shutil
+
+    if not directory.is_dir() or not {p.name for p in directory.iterdir()} <= HYDRA_FILES:
+        return
+    shutil.rmtree(directory, ignore_errors=True)
+    if directory.parent.parent.name in ("outputs", "multirun"):
+        with contextlib.suppress(OSError):
+            directory.parent.rmdir()
+            directory.parent.parent.rmdir()
+
+
+def claim_on_root(output_dir: Path, resuming: bool) -> IO[str] | None:
+    """Rank 0 claims the run directory (see :mod:`ideas.run_directory`); every rank raises its ConfigError."""
+    from ideas.run_directory import claim
+
+    lock, problem = None, None
+    if mpi.is_root():
+        try:
+            lock = claim(output_dir, resuming)
+        except ConfigError as exc:
+            problem = str(exc)
+    problem = mpi.broadcast(problem)
+    if problem:
+        raise ConfigError(problem)
+    return lock
+
+
+def check_tracking(uri: str, experiment: str) -> None:
+    """Raise ConfigError if runs cannot be recorded in ``experiment`` at ``uri`` (rank 0 checks, every rank
+    gets its answer)."""
+    from ideas.tracking import experiment_problem, tracking_uri_problem
+
+    problem = None
+    if mpi.is_root():
+        problem = tracking_uri_problem(uri) or experiment_problem(uri, experiment)
+    problem = mpi.broadcast(problem)
+    if problem:
+        raise ConfigError(problem)
+
+
+def check_video() -> None:
+    """Raise ConfigError if ``video=true`` cannot render (no headless OpenGL library)."""
+    from ideas.rendering import gl_problem
+
+    problem = gl_problem()
+    if problem:
+        raise ConfigError(problem)
+
+
+def check_writable(directory: Path) -> None:
+    """Raise ConfigError unless files can be created in ``directory``."""
+
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+        probe = directory / ".write_test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise ConfigError(
+            f"output directory {directory} is not writable ({exc.strerror}); choose another with hydra.run.dir=<dir>"
+        ) from None
+
+
+def composition_error(argv: list[str], config_dir: Path) -> str | None:
+    """One line describing why Hydra cannot compose ``argv`` (unknown group option or key), else None.
+
+    Hydra's own report of these errors spans many lines; this check composes the same overrides first.
+    Command lines with flags or a changed config search path are left to Hydra.
+    """
+    if any(a.startswith(("-", "hydra.searchpath", "hydra/")) for a in argv):
+        return None
+    argv = [a for a in argv if not a.startswith("hydra.")]
+    from hydra import compose, initialize_config_dir
+    from hydra.errors import HydraException, MissingConfigException
+
+    try:
+        with initialize_config_dir(config_dir=str(config_dir.resolve()), version_base=None):
+            compose("config", overrides=argv)
+    except MissingConfigException as exc:
+        group, _, option = (exc.missing_cfg_file or "").partition("/")
+        return f"unknown {group} '{option}'; available: {', '.join(exc.options or [])} (pass {group}=<one of them>)"
+    except HydraException as exc:
+        first = str(exc).splitlines()[0]
+        key = re.search(r"override '([^']+)'", first)
+        if key and any(a.startswith("resume=") for a in argv):
+            from ideas.resume import CHANGEABLE
+
+            changeable = ", ".join(k for k in CHANGEABLE if k != "resume")
+            return (
+                f"resume: {key.group(1)} may not be given: a resumed run keeps its own algorithm and env settings "
+                f"(it may change only {changeable}); drop that override"
+            )
+        return f"{first} Unknown key or bad override syntax; `--help` lists the keys."
+    return None
+
+
+def output_dir_problem(argv: list[str]) -> str | None:
+    """One line if Hydra could not create its output directory (``hydra.run.dir`` or ``./outputs``), else None."""
+    from ideas.writable import unwritable_ancestor
+
+    target = next((Path(a.split("=", 1)[1]) for a in argv if a.startswith("hydra.run.dir=")), Path("outputs"))
+    blocker = unwritable_ancestor(target)
+    if blocker is None:
+        return None
+    fix = "choose one with hydra.run.dir=<dir>"
+    return f"output directory {target} cannot be created ({blocker} is not writable); {fix}"
+
+
+def mpi_overrides(argv: list[str]) -> list[str]:
+    """Extra Hydra overrides so all MPI ranks share rank 0's output directory and only rank 0 writes logs."""
+    if mpi.world_size() == 1:
+        return []
+    from datetime import datetime
+
+    extra = []
+    if not any(a.startswith("hydra.run.dir=") for a in argv):
+        run_dir = mpi.broadcast(datetime.now().strftime("outputs/%Y-%m-%d/%H-%M-%S-%f") if mpi.is_root() else None)
+        extra.append(f"hydra.run.dir={run_dir}")
+    if not mpi.is_root():
+        extra += ["hydra.output_subdir=null", "hydra/job_logging=disabled", "hydra/hydra_logging=disabled"]
+    return extra

@@ -1,0 +1,34 @@
+# Defaults of every run; override any key on the command line, e.g. `seed=3 algorithm.gamma=0.98`.
+# Order: these run defaults first, then the algorithm's file, then the env's file (which may set the budget,
+# evaluation and framework-level algorithm settings its task needs), then the command line, which always wins.
+defaults:
+  - _self_
+  - algorithm: sac
+  - env: FetchReach
+
+seed: 1
+n_epochs: 10
+epoch_steps: 1000        # env steps per epoch per worker
+eval_episodes: 10        # deterministic test episodes per epoch per worker
+torch_threads: 1
+device: cpu
+precision: auto         # auto | fp32 | bf16 (autocast for the updates)
+video: false             # true: a GIF of a test episode as an artifact (needs libegl1)
+mlflow:
+  tracking_uri: sqlite:///mlflow.db
+  experiment: ideas
+checkpoint:
+  buffer: true           # include the replay buffer in checkpoint.pt (exact resume)
+resume: null             # a run directory or MLflow run id to continue
+early_stop:
+  success_rate: null     # e.g. 0.95 to stop once reached
+  patience: 1
+hydra:
+  run:                     # to the microsecond: runs started together get their own directories
+    dir: outputs/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
+  sweep:
+    dir: multirun/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
+  job_logging:             # log lines go to <run dir>/train.log; the console shows warnings and the progress bar
+    handlers:
+      console:
+        level: WARNING

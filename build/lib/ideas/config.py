@@ -1,0 +1,98 @@
+"""Turns the config Hydra composed into validated, typed settings, before anything heavy starts."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ideas import algorithms
+from ideas.envs import registry
+from ideas.framework import Framework
+from ideas.hyperparameters import ConfigError, flatten, parse
+from ideas.settings import RunSettings
+
+CONFIG_DIR = Path(__file__).resolve().parent / "conf"  # the one config folder; installed with the package
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """Everything a run needs, validated."""
+
+    run: RunSettings
+    algorithm_name: str
+    algorithm: type[Framework]
+    algorithm_hp: Any
+    env_name: str
+    env_params: Any
+
+    def params(self, world_size: int) -> dict[str, Any]:
+        """The whole resolved config as ``{dotted key: value}``, keys as typed on the command line."""
+        return (
+            flatten(self.run)
+            | {"algorithm.name": self.algorithm_name}
+            | flatten(self.algorithm_hp, "algorithm")
+            | {"env.name": self.env_name}
+            | flatten(self.env_params, "env")
+            | {"mpi.world_size": world_size}
+        )
+
+
+def load_spec(cfg: dict[str, Any]) -> RunSpec:
+    """Validate a composed config (a plain dict, interpolations resolved).
+
+    Raises:
+        ConfigError: one line naming the first bad key and what is allowed.
+    """
+    cfg = {k: v for k, v in cfg.items() if k != "hydra"}
+    algo_cfg = dict(_group(cfg, "algorithm"))
+    env_cfg = dict(_group(cfg, "env"))
+    run = parse(RunSettings, {k: v for k, v in cfg.items() if k not in ("algorithm", "env")}, "")
+    name = algo_cfg.pop("name", None)
+    plugin = algo_cfg.pop("plugin", None)
+    if not isinstance(name, str):
+        raise ConfigError("algorithm.name is missing; choose a group option such as algorithm=sac")
+    cls = algorithms.load(name, plugin)
+    hp = parse(cls.Hyperparameters, algo_cfg, "algorithm")
+    env_name = env_cfg.pop("name", None)
+    if not isinstance(env_name, str):
+        raise ConfigError("env.name is missing; choose a group option such as env=FetchReach")
+    env_entry = registry.entry(env_name)
+    env_params = parse(env_entry.Parameters, env_cfg, "env")
+    _check_schedule(run, hp, env_entry.horizon(env_params))
+    return RunSpec(run, name, cls, hp, env_name, env_params)
+
+
+def spec_from_overrides(overrides: Sequence[str] = (), config_dir: Path = CONFIG_DIR) -> RunSpec:
+    """Compose ``conf/`` with command-line style ``overrides`` and validate it, as ``experiment/train.py`` does.
+
+    For notebooks, benchmarks and tests: ``spec_from_overrides(["algorithm=variance_sac", "seed=3"])``.
+    """
+    from hydra import compose, initialize_config_dir
+    from omegaconf import OmegaConf
+
+    with initialize_config_dir(config_dir=str(config_dir), version_base=None):
+        cfg = compose("config", overrides=list(overrides))
+    return load_spec(OmegaConf.to_container(cfg, resolve=True))
+
+
+def _group(cfg: dict[str, Any], name: str) -> dict[str, Any]:
+    group = cfg.get(name)
+    if not isinstance(group, dict):
+        raise ConfigError(f"the config has no '{name}' group; pass {name}=<option>")
+    return group
+
+
+def _check_schedule(run: RunSettings, hp: Any, horizon: int) -> None:
+    if run.epoch_steps % horizon != 0:
+        fix = max(horizon, run.epoch_steps // horizon * horizon)
+        raise ConfigError(
+            f"epoch_steps={run.epoch_steps} must be a multiple of the episode length {horizon} "
+            f"(env.max_episode_steps); try epoch_steps={fix}"
+        )
+    if hp.batch_size > hp.buffer_size:
+        raise ConfigError(
+            f"algorithm.batch_size={hp.batch_size} exceeds algorithm.buffer_size={hp.buffer_size}; "
+            "lower the batch size or enlarge the buffer"
+        )

@@ -1,0 +1,112 @@
+"""AntReach: a four-legged MuJoCo ant (this project's own MJCF, 8 motors) walks its torso to a goal position.
+
+Observation, size 29: the joint positions qpos (15: torso xyz, torso quaternion w, x, y, z, the 8 leg joint
+angles) and the joint velocities qvel (14: torso linear and angular velocity, the 8 leg joint speeds).
+Goal (desired and achieved), size 3: torso xyz. Reward: 0 within ``distance_threshold`` of the goal, else -1.
+The goal's x, y are uniform in ±``goal_range``, z in [0.45, 0.55]; the start x, y are uniform in
+±``start_range``, resampled until they are more than ``min_start_distance`` from the goal. The arena's walls
+stand at ±7.5 m. The episode never terminates early (the time limit is the factory's).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, ClassVar
+
+import mujoco
+import numpy as np
+from gymnasium import spaces
+from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
+
+from ideas.envs.registry import AntReachParameters
+from ideas.hyperparameters import parse
+
+MODEL = Path(__file__).resolve().parent / "assets" / "ant_reach.xml"
+GOAL_Z = (0.45, 0.55)
+FRAME_SKIP = 5
+
+
+class AntReachEnv(MujocoEnv):
+    """Reach a goal position with the ant's torso (layout in the module docstring)."""
+
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array", "depth_array", "human"], "render_fps": 20}
+
+    def __init__(
+        self,
+        goal_range: float = 6.5,
+        start_range: float = 6.0,
+        min_start_distance: float = 8.0,
+        distance_threshold: float = 0.4,
+        render_mode: str | None = None,
+        width: int = 480,
+        height: int = 480,
+    ) -> None:
+        settings = {"goal_range": goal_range, "start_range": start_range, "min_start_distance": min_start_distance}
+        parse(AntReachParameters, settings | {"distance_threshold": distance_threshold}, "")
+        self.goal_range = goal_range
+        self.start_range = start_range
+        self.min_start_distance = min_start_distance
+        self.distance_threshold = distance_threshold
+        self.goal = np.array([0.0, 0.0, 0.5])
+        space = spaces.Box(-np.inf, np.inf, shape=(29,), dtype=np.float64)
+        goal_space = spaces.Box(-np.inf, np.inf, shape=(3,), dtype=np.float64)
+        observation_space = spaces.Dict({"observation": space, "achieved_goal": goal_space, "desired_goal": goal_space})
+        super().__init__(
+            str(MODEL),
+            FRAME_SKIP,
+            observation_space=observation_space,
+            render_mode=render_mode,
+            width=width,
+            height=height,
+            camera_name="track",
+        )
+        self._goal_site = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, "goal")
+        legs = np.flatnonzero(self.model.jnt_type == mujoco.mjtJoint.mjJNT_HINGE)
+        self._leg_qpos = self.model.jnt_qposadr[legs]
+        self._leg_range = self.model.jnt_range[legs]
+        # The standing pose: every leg joint at the middle of its range (qpos0 = 0 lies outside the ankles' ranges).
+        self.init_qpos[self._leg_qpos] = self._leg_range.mean(1)
+
+    def step(self, action: np.ndarray) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
+        """Apply motor commands in [-1, 1] for ``frame_skip`` physics steps."""
+        self.do_simulation(np.clip(action, -1.0, 1.0), self.frame_skip)
+        obs = self._get_obs()
+        success = self._is_success(obs["achieved_goal"], self.goal)
+        reward = float(success) - 1.0
+        if self.render_mode == "human":
+            self.render()
+        return obs, reward, False, False, {"is_success": success}
+
+    def reset_model(self) -> dict[str, np.ndarray]:
+        """New goal, new start at least ``min_start_distance`` away, small joint noise (leg joints kept in range)."""
+        rng = self.np_random
+        goal_xy = rng.uniform(-self.goal_range, self.goal_range, size=2)
+        self.goal = np.array([*goal_xy, rng.uniform(*GOAL_Z)])
+        start = rng.uniform(-self.start_range, self.start_range, size=2)
+        while np.linalg.norm(start - goal_xy) <= self.min_start_distance:
+            start = rng.uniform(-self.start_range, self.start_range, size=2)
+        qpos = self.init_qpos + rng.uniform(-0.1, 0.1, size=self.model.nq)
+        qpos[:2] = start
+        qpos[3:7] = self.init_qpos[3:7]
+        low, high = self._leg_range.T
+        qpos[self._leg_qpos] = np.clip(qpos[self._leg_qpos], low, high)
+        qvel = self.init_qvel + 0.1 * rng.standard_normal(self.model.nv)
+        self.set_state(qpos, qvel)
+        self.model.site_pos[self._goal_site] = self.goal
+        return self._get_obs()
+
+    def _get_obs(self) -> dict[str, np.ndarray]:
+        qpos, qvel = self.data.qpos, self.data.qvel
+        return {
+            "observation": np.concatenate([qpos, qvel]),
+            "achieved_goal": qpos[:3].copy(),
+            "desired_goal": self.goal.copy(),
+        }
+
+    def _is_success(self, achieved_goal: np.ndarray, desired_goal: np.ndarray) -> np.ndarray:
+        distance = np.linalg.norm(np.asarray(achieved_goal) - np.asarray(desired_goal), axis=-1)
+        return (distance < self.distance_threshold).astype(np.float32)
+
+    def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any) -> np.ndarray:
+        """Vectorised sparse reward: 0 within the threshold, else -1."""
+        return self._is_success(achieved_goal, desired_goal) - 1.0

@@ -1,0 +1,385 @@
+"""The framework base class: environment loop, HER buffer, normalisation, epochs, evaluation and logging.
+
+An algorithm plugin subclasses :class:`Framework`, builds its networks in ``__init__``, and implements
+:meth:`Framework.act` and :meth:`Framework.train`. Everything else (rollouts, relabelling, normalisation,
+MPI synchronisation, MLflow) happens here, so a plugin never touches it.
+"""
+
+from __future__ import annotations
+
+import abc
+import hashlib
+import math
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from typing import Any, ClassVar, NamedTuple
+
+import gymnasium as gym
+import numpy as np
+import torch
+from torch import nn
+
+from ideas import mpi
+from ideas.her import Episode, HerReplayBuffer
+from ideas.hyperparameters import hyper
+from ideas.normalizer import RunningNormalizer
+from ideas.progress import Progress
+from ideas.settings import RunSettings
+from ideas.tracking import Tracker
+
+RANK_SEED_OFFSET = 1_000
+EVAL_SEED_OFFSET = 100_000
+
+
+@dataclass(frozen=True)
+class FrameworkHyperparameters:
+    """Hyperparameters every plugin inherits: discount, network width, replay, relabelling, normalisation,
+    exploration and update schedule. An environment's config may set any of these (``ideas/conf/env/*.yaml``), so
+    every plugin accepts the settings an environment brings."""
+
+    gamma: float = hyper(0.95, "discount factor γ", low=0.0, high=1.0, low_open=True, high_open=True)
+    hidden: tuple[int, ...] = hyper((256, 256, 256), "hidden layer sizes of the networks", low=1)
+
+    batch_size: int = hyper(256, "transitions per gradient step", low=1)
+    buffer_size: int = hyper(1_000_000, "replay capacity in transitions (per worker)", low=1)
+    her_k: int = hyper(4, "HER 'future' goals per real goal; relabel probability k/(k+1)", low=0)
+    her_priority: str = hyper(
+        "uniform",
+        "episode replay: uniform, or energy (episodes whose achieved goals gained energy, Zhao & Tresp 2018)",
+        choices=("uniform", "energy"),
+    )
+    updates_per_step: float = hyper(1.0, "gradient steps per env step (per worker)", low=0.0, low_open=True)
+    norm_clip: float = hyper(5.0, "normalised observations and goals are clipped to ±norm_clip", low=0.0, low_open=True)
+    random_eps: float = hyper(
+        0.0, "probability of a uniformly random rollout action instead of the policy's", low=0.0, high=1.0
+    )
+
+
+class Batch(NamedTuple):
+    """A training batch as tensors on the training device.
+
+    Attributes:
+        inputs: (B, obs_dim + goal_dim), normalised observation and goal at t.
+        actions: (B, act_dim) in [-1, 1].
+        rewards: (B,) for the (possibly relabelled) goal.
+        next_inputs: (B, obs_dim + goal_dim) at t + 1, same goal.
+    """
+
+    inputs: torch.Tensor
+    actions: torch.Tensor
+    rewards: torch.Tensor
+    next_inputs: torch.Tensor
+
+
+EnvFactory = Callable[[], gym.Env]
+
+
+class TrainingDiverged(RuntimeError):
+    """A loss or a parameter became NaN or infinite."""
+
+
+def uses_bf16(precision: str, device: torch.device) -> bool:
+    """Whether updates run under bf16 autocast: asked for, or ``auto`` on a GPU or a CPU with native bf16."""
+    if precision != "auto":
+        return precision == "bf16"
+    if device.type == "cuda":
+        return torch.cuda.is_bf16_supported()
+    native = getattr(torch.cpu, "_is_avx512_bf16_supported", None)
+    return bool(native and native())
+
+
+class Framework(abc.ABC):
+    """Base class of every algorithm plugin.
+
+    Subclasses declare ``Hyperparameters`` (a dataclass extending :class:`FrameworkHyperparameters`),
+    build their networks in ``__init__`` after calling ``super().__init__``, and implement :meth:`act`,
+    :meth:`train` and :meth:`modules`.
+    """
+
+    Hyperparameters: ClassVar[type] = FrameworkHyperparameters
+
+    def __init__(self, make_env: EnvFactory, hp: FrameworkHyperparameters, run: RunSettings) -> None:
+        self.hp = hp
+        self.run = run
+        self.device = torch.device(run.device)
+        self.bf16 = uses_bf16(run.precision, self.device)
+        self.rank = mpi.rank()
+        self.world_size = mpi.world_size()
+        # Every worker draws its own exploration noise; the weights are broadcast from rank 0 in learn().
+        torch.manual_seed(run.seed + RANK_SEED_OFFSET * self.rank)
+        self.rng = np.random.default_rng(run.seed + RANK_SEED_OFFSET * self.rank)
+        self.env = make_env()
+        self.eval_env = make_env()
+        self._env_seed: int | None = run.seed + RANK_SEED_OFFSET * self.rank
+        self._eval_seed: int | None = self._env_seed + EVAL_SEED_OFFSET
+        self.env.action_space.seed(self._env_seed)
+        spaces = self.env.observation_space
+        self.obs_dim = spaces["observation"].shape[0]
+        self.goal_dim = spaces["desired_goal"].shape[0]
+        self.act_dim = self.env.action_space.shape[0]
+        self.input_dim = self.obs_dim + self.goal_dim
+        self.horizon = self.env.spec.max_episode_steps
+        self.obs_norm = RunningNormalizer(self.obs_dim, clip=hp.norm_clip)
+        self.goal_norm = RunningNormalizer(self.goal_dim, clip=hp.norm_clip)
+        reward_fn = self.env.unwrapped.compute_reward
+        self.buffer = HerReplayBuffer(
+            capacity=hp.buffer_size,
+            horizon=self.horizon,
+            obs_dim=self.obs_dim,
+            goal_dim=self.goal_dim,
+            act_dim=self.act_dim,
+            her_k=hp.her_k,
+            reward_fn=lambda achieved, desired: reward_fn(achieved, desired, None),
+            rng=self.rng,
+            priority=hp.her_priority,
+            dt=float(getattr(self.env.unwrapped, "dt", 1.0)),
+        )
+        self.env_steps = 0
+        self.epoch = 0
+        self.episode_in_epoch = 0
+        self.sums: dict[str, torch.Tensor] = {}
+        self.epoch_seconds = 0.0
+        self.history: list[dict[str, float]] = []
+        self.streak = 0
+        self.stop_requested = False
+
+    # ----------------------------------------------------------------- plugin interface
+    @abc.abstractmethod
+    def act(self, inputs: torch.Tensor, deterministic: bool) -> torch.Tensor:
+        """Actions (B, act_dim) in [-1, 1] for normalised inputs (B, input_dim)."""
+
+    @abc.abstractmethod
+    def train(self, batch: Batch) -> dict[str, torch.Tensor]:
+        """One update on ``batch``; returns scalar tensors to average over the epoch and log as ``train/<key>``."""
+
+    @abc.abstractmethod
+    def modules(self) -> dict[str, nn.Module]:
+        """Every module holding trained state (networks, target networks, temperature), by name."""
+
+    def policy_state(self) -> dict[str, torch.Tensor]:
+        """What a deployed policy needs; saved as the final checkpoint artifact."""
+        return {}
+
+    # ----------------------------------------------------------------- services for plugins
+    def optimize(self, optimizer: torch.optim.Optimizer, loss: torch.Tensor) -> None:
+        """Backpropagate ``loss``, average the gradients over all workers, and take one optimiser step."""
+        optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        if self.world_size > 1:
+            mpi.average_gradients(p for group in optimizer.param_groups for p in group["params"])
+        optimizer.step()
+
+    # ----------------------------------------------------------------- the loop
+    def learn(
+        self, tracker: Tracker, progress: Progress, on_checkpoint: Callable[[], None] | None = None
+    ) -> list[dict[str, float]]:
+        """Train until ``run.n_epochs`` epochs (or early stopping); returns the per-epoch metrics.
+
+        Resumes from the loop position of :meth:`load_training_state`, if one was loaded. ``on_checkpoint``
+        is called after every epoch, before its metrics are logged, and when a stop was requested
+        (:attr:`stop_requested`, checked between episodes), after which :class:`KeyboardInterrupt` is raised.
+        """
+        save = on_checkpoint or (lambda: None)
+        mpi.broadcast_tensors(self._all_tensors())
+        episodes_per_epoch = self.run.epoch_steps // self.horizon
+        updates_per_episode = max(1, round(self.hp.updates_per_step * self.horizon))
+        progress.advance(self.env_steps)
+        while self.epoch < self.run.n_epochs and not self._stopped_early():
+            start = time.perf_counter()
+            while self.episode_in_epoch < episodes_per_epoch:
+                if self._stop_now():
+                    self.epoch_seconds += time.perf_counter() - start
+                    save()
+                    raise KeyboardInterrupt
+                self._store(self.collect_episode())
+                for _ in range(updates_per_episode):
+                    with torch.autocast(self.device.type, dtype=torch.bfloat16, enabled=self.bf16):
+                        metrics = self.train(self.sample_batch())
+                    for key, value in metrics.items():
+                        self.sums[key] = self.sums.get(key, 0.0) + value.detach().float()
+                self.episode_in_epoch += 1
+                progress.advance(self.horizon * self.world_size)
+            self.epoch_seconds += time.perf_counter() - start
+            metrics = self._finish_epoch(episodes_per_epoch * updates_per_episode, episodes_per_epoch)
+            save()
+            tracker.log_metrics(metrics, step=self.env_steps)
+            progress.epoch_done(self.epoch, self.env_steps, metrics["test/success_rate"], metrics["time/steps_per_s"])
+        return self.history
+
+    def _finish_epoch(self, n_updates: int, n_episodes: int) -> dict[str, float]:
+        """Average the epoch's train metrics, evaluate, check for divergence, reset the epoch counters."""
+        self.epoch += 1
+        metrics = {f"train/{k}": float(v) / n_updates for k, v in self.sums.items()}
+        bad = [k for k, v in metrics.items() if not math.isfinite(v)]
+        if bad or not self._parameters_finite():
+            what = ", ".join(bad) if bad else "a network parameter"
+            raise TrainingDiverged(f"training diverged in epoch {self.epoch}: {what} is not finite")
+        start = time.perf_counter()
+        metrics |= self.evaluate()
+        metrics["time/eval_seconds"] = time.perf_counter() - start
+        metrics["time/env_steps"] = float(self.env_steps)
+        # Training throughput: env steps of all workers per second of rollouts and updates (evaluation excluded).
+        metrics["time/steps_per_s"] = n_episodes * self.horizon * self.world_size / self.epoch_seconds
+        metrics["time/epoch"] = float(self.epoch)
+        self.history.append(metrics)
+        self.streak = self.streak + 1 if self._reached_goal(metrics) else 0
+        self.episode_in_epoch, self.sums, self.epoch_seconds = 0, {}, 0.0
+        return metrics
+
+    def _stopped_early(self) -> bool:
+        return self.streak >= self.run.early_stop.patience
+
+    def _stop_now(self) -> bool:
+        """Whether any worker was asked to stop (decided together, so all ranks stop at the same episode)."""
+        if self.world_size == 1:
+            return self.stop_requested
+        return bool(mpi.allreduce_max(np.array([float(self.stop_requested)]))[0])
+
+    def _parameters_finite(self) -> bool:
+        return all(bool(torch.isfinite(t).all()) for t in self._all_tensors() if t.is_floating_point())
+
+    def _reached_goal(self, metrics: dict[str, float]) -> bool:
+        threshold = self.run.early_stop.success_rate
+        return threshold is not None and metrics["test/success_rate"] >= threshold
+
+    def collect_episode(self) -> Episode:
+        """Run one stochastic episode of T steps in this worker's training env."""
+        obs, _ = self.env.reset(seed=self._env_seed)
+        self._env_seed = None
+        observations, achieved, desired, actions = [obs["observation"]], [obs["achieved_goal"]], [], []
+        for _ in range(self.horizon):
+            action = self.exploration_action(obs)
+            desired.append(obs["desired_goal"])
+            actions.append(action)
+            obs, _, terminated, _, _ = self.env.step(self.to_env_action(action))
+            observations.append(obs["observation"])
+            achieved.append(obs["achieved_goal"])
+            if terminated:
+                raise RuntimeError("goal-conditioned envs must run to their time limit; this one terminated early")
+        self.env_steps += self.horizon * self.world_size
+        return Episode(
+            observations=np.asarray(observations, np.float32),
+            achieved_goals=np.asarray(achieved, np.float32),
+            desired_goals=np.asarray(desired, np.float32),
+            actions=np.asarray(actions, np.float32),
+        )
+
+    def evaluate(self) -> dict[str, float]:
+        """Deterministic test episodes on every worker; success is ``info['is_success']`` at the final step.
+
+        Returns the mean success rate and the mean episode return (sum of rewards) over all workers' episodes.
+        """
+        successes, returns = 0.0, 0.0
+        for _ in range(self.run.eval_episodes):
+            obs, _ = self.eval_env.reset(seed=self._eval_seed)
+            self._eval_seed = None
+            total, info = 0.0, {}
+            for _ in range(self.horizon):
+                action = self.policy_action(obs, deterministic=True)
+                obs, reward, _, _, info = self.eval_env.step(self.to_env_action(action))
+                total += float(reward)
+            successes += float(info.get("is_success", 0.0))
+            returns += total
+        sums = mpi.allreduce_sum(np.array([successes, returns, self.run.eval_episodes], np.float64))
+        return {"test/success_rate": sums[0] / sums[2], "test/mean_return": sums[1] / sums[2]}
+
+    def sample_batch(self) -> Batch:
+        """A relabelled, normalised batch of ``hp.batch_size`` transitions as tensors."""
+        t = self.buffer.sample(self.hp.batch_size)
+        goals = self.goal_norm(t.goals)
+        inputs = np.concatenate([self.obs_norm(t.observations), goals], axis=1)
+        next_inputs = np.concatenate([self.obs_norm(t.next_observations), goals], axis=1)
+        return Batch(*(torch.from_numpy(a).to(self.device) for a in (inputs, t.actions, t.rewards, next_inputs)))
+
+    # ----------------------------------------------------------------- helpers
+    def _store(self, episode: Episode) -> None:
+        self.buffer.store(episode)
+        self.obs_norm.update(episode.observations)
+        self.goal_norm.update(np.concatenate([episode.desired_goals, episode.achieved_goals]))
+
+    def policy_action(self, obs: dict[str, np.ndarray], deterministic: bool) -> np.ndarray:
+        """The policy's action in [-1, 1] for one env observation dict."""
+        inputs = np.concatenate([self.obs_norm(obs["observation"]), self.goal_norm(obs["desired_goal"])])
+        with torch.no_grad():
+            action = self.act(torch.from_numpy(inputs).to(self.device).unsqueeze(0), deterministic)
+        return action.squeeze(0).cpu().numpy()
+
+    def exploration_action(self, obs: dict[str, np.ndarray]) -> np.ndarray:
+        """A rollout action: uniform in [-1, 1] with probability ``hp.random_eps``, else the policy's sample."""
+        if self.hp.random_eps > 0.0 and self.rng.random() < self.hp.random_eps:
+            return self.rng.uniform(-1.0, 1.0, self.act_dim).astype(np.float32)
+        return self.policy_action(obs, deterministic=False)
+
+    def to_env_action(self, action: np.ndarray) -> np.ndarray:
+        """Map a policy action in [-1, 1] to the env's action box."""
+        space = self.env.action_space
+        return np.clip(space.low + (action + 1.0) * 0.5 * (space.high - space.low), space.low, space.high)
+
+    # ----------------------------------------------------------------- checkpoint state
+    def stateful_parts(self) -> dict[str, Any]:
+        """Every attribute with ``state_dict``/``load_state_dict`` (networks, optimisers, normalisers, a
+        plugin's own estimators), by attribute name; the replay buffer is handled on its own."""
+        return {
+            name: value
+            for name, value in vars(self).items()
+            if name != "buffer" and hasattr(value, "state_dict") and hasattr(value, "load_state_dict")
+        }
+
+    def training_state(self, include_buffer: bool) -> dict[str, Any]:
+        """The whole state needed to continue training exactly: parts, RNGs, loop position, buffer."""
+        state = {
+            "parts": {name: part.state_dict() for name, part in self.stateful_parts().items()},
+            "rng": {
+                "torch": torch.get_rng_state(),
+                "numpy": self.rng.bit_generator.state,
+                "env": self.env.unwrapped.np_random.bit_generator.state,
+                "eval_env": self.eval_env.unwrapped.np_random.bit_generator.state,
+                "env_seed": self._env_seed,
+                "eval_seed": self._eval_seed,
+            },
+            "loop": {
+                "epoch": self.epoch,
+                "episode_in_epoch": self.episode_in_epoch,
+                "env_steps": self.env_steps,
+                "sums": dict(self.sums),
+                "epoch_seconds": self.epoch_seconds,
+                "history": list(self.history),
+                "streak": self.streak,
+            },
+        }
+        if include_buffer:
+            state["buffer"] = self.buffer.state_dict()
+        return state
+
+    def load_training_state(self, state: dict[str, Any], worker_state: bool = True) -> None:
+        """Restore :meth:`training_state`; without ``worker_state`` only the shared parts and the loop
+        position (other MPI ranks: their own buffers and random streams start afresh)."""
+        for name, part in self.stateful_parts().items():
+            part.load_state_dict(state["parts"][name])
+        loop = state["loop"]
+        self.epoch, self.episode_in_epoch, self.env_steps = loop["epoch"], loop["episode_in_epoch"], loop["env_steps"]
+        self.sums, self.epoch_seconds = dict(loop["sums"]), loop["epoch_seconds"]
+        self.history, self.streak = list(loop["history"]), loop["streak"]
+        if not worker_state:
+            return
+        rng = state["rng"]
+        torch.set_rng_state(rng["torch"])
+        self.rng.bit_generator.state = rng["numpy"]
+        self.env.unwrapped.np_random.bit_generator.state = rng["env"]
+        self.eval_env.unwrapped.np_random.bit_generator.state = rng["eval_env"]
+        self._env_seed, self._eval_seed = rng["env_seed"], rng["eval_seed"]
+        if "buffer" in state:
+            self.buffer.load_state_dict(state["buffer"])
+
+    def parameter_digest(self) -> str:
+        """SHA-256 of every trained tensor's bytes: equal on all workers when they are in sync."""
+        digest = hashlib.sha256()
+        for tensor in self._all_tensors():
+            digest.update(tensor.detach().cpu().contiguous().numpy().tobytes())
+        return digest.hexdigest()
+
+    def _all_tensors(self) -> Iterable[torch.Tensor]:
+        for module in self.modules().values():
+            yield from module.parameters()
+            yield from module.buffers()

@@ -1,0 +1,1 @@
+"""Multi-seed studies: declared configurations × environments × seeds, run through Hydra, reported from MLflow."""

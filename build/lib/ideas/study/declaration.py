@@ -1,0 +1,139 @@
+"""A study declaration (``experiments/<study>.yaml``) and the training runs it asks for."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from ideas.hyperparameters import ConfigError
+
+
+@dataclass(frozen=True)
+class Environment:
+    """One environment of a study: its overrides (budget included) and, optionally, a subset of the
+    study's configurations and seeds to run on it (for environments too expensive for the full grid)."""
+
+    name: str
+    overrides: dict[str, Any]
+    configurations: tuple[str, ...] | None = None
+    seeds: tuple[int, ...] | None = None
+
+
+@dataclass(frozen=True)
+class Study:
+    """Configurations × environments × seeds, each run an ordinary ``experiment/train.py`` run.
+
+    Attributes:
+        name: also the MLflow experiment of every run.
+        seeds: the seeds every configuration runs with.
+        threshold: the success rate whose first crossing the report measures.
+        common: overrides of every run (e.g. ``eval_episodes``).
+        environments: environment name -> overrides, budget included (``n_epochs``, ``epoch_steps``).
+        configurations: configuration label -> overrides (``algorithm``, ``algorithm.lam``, ...).
+        panels: figure panel title -> the configurations it shows (empty: one panel with all of them).
+    """
+
+    name: str
+    seeds: tuple[int, ...]
+    threshold: float
+    common: dict[str, Any]
+    environments: dict[str, Environment]
+    configurations: dict[str, dict[str, Any]]
+    panels: dict[str, tuple[str, ...]] = field(default_factory=dict)
+
+    def seeds_for(self, env: str) -> tuple[int, ...]:
+        """The seeds asked for on ``env``."""
+        return self.environments[env].seeds or self.seeds
+
+    def configurations_for(self, env: str) -> list[str]:
+        """The configuration labels asked for on ``env``, in declaration order."""
+        subset = self.environments[env].configurations
+        return [c for c in self.configurations if subset is None or c in subset]
+
+    def overrides(self, env: str, config: str) -> dict[str, Any]:
+        """All overrides of the runs of ``config`` on ``env``, except the seed."""
+        return (
+            {"mlflow.experiment": self.name}
+            | self.common
+            | self.environments[env].overrides
+            | self.configurations[config]
+        )
+
+
+def load_study(path: Path) -> Study:
+    """Read and check a study declaration.
+
+    Raises:
+        ConfigError: a missing file or section, or a malformed entry.
+    """
+    if not path.is_file():
+        raise ConfigError(f"no study declaration at {path}; pass the name of a file in experiments/ or a path")
+    raw = yaml.safe_load(path.read_text()) or {}
+    for key in ("name", "seeds", "environments", "configurations"):
+        if key not in raw:
+            raise ConfigError(f"study {path} has no '{key}' section")
+    seeds = raw["seeds"]
+    if not (isinstance(seeds, list) and seeds and all(isinstance(s, int) and s >= 0 for s in seeds)):
+        raise ConfigError(f"study {path}: 'seeds' must be a non-empty list of non-negative integers")
+    configurations = {label: dict(o or {}) for label, o in raw["configurations"].items()}
+    envs = {}
+    for name, overrides in raw["environments"].items():
+        overrides = dict(overrides or {})
+        overrides.setdefault("env", name)
+        subset = overrides.pop("configurations", None)
+        env_seeds = overrides.pop("seeds", None)
+        unknown = [c for c in subset or () if c not in configurations]
+        if unknown:
+            raise ConfigError(f"study {path}: environment {name} names unknown configuration '{unknown[0]}'")
+        envs[name] = Environment(
+            name, overrides, tuple(subset) if subset else None, tuple(env_seeds) if env_seeds else None
+        )
+    for label, overrides in configurations.items():
+        if "algorithm" not in overrides:
+            raise ConfigError(f"study {path}: configuration '{label}' names no algorithm")
+    panels = {str(title): tuple(labels) for title, labels in (raw.get("panels") or {}).items()}
+    for title, labels in panels.items():
+        unknown = [c for c in labels if c not in configurations]
+        if unknown:
+            raise ConfigError(f"study {path}: panel '{title}' names unknown configuration '{unknown[0]}'")
+    return Study(
+        name=str(raw["name"]),
+        seeds=tuple(seeds),
+        threshold=float(raw.get("threshold", 0.9)),
+        common=dict(raw.get("common") or {}),
+        environments=envs,
+        configurations=configurations,
+        panels=panels,
+    )
+
+
+def resolve_study_path(name_or_path: str, folder: Path) -> Path:
+    """``curious_sac`` -> ``<folder>/curious_sac.yaml``; an existing path is used as it is."""
+    path = Path(name_or_path)
+    return path if path.suffix in (".yaml", ".yml") else folder / f"{name_or_path}.yaml"
+
+
+def matches(params: dict[str, str], overrides: dict[str, Any]) -> bool:
+    """Whether an MLflow run's params agree with ``overrides`` (group choices compare with ``<group>.name``)."""
+    for key, value in overrides.items():
+        param_key = f"{key}.name" if key in ("algorithm", "env") else key
+        if param_key not in params or not _same(params[param_key], value):
+            return False
+    return True
+
+
+def _same(param: str, value: Any) -> bool:
+    if isinstance(value, list | tuple):
+        items = [p for p in param.strip("[]").split(",") if p]
+        return len(items) == len(value) and all(_same(p.strip(), v) for p, v in zip(items, value, strict=True))
+    if isinstance(value, bool):
+        return param == str(value)
+    if isinstance(value, int | float):
+        try:
+            return float(param) == float(value)
+        except ValueError:
+            return False
+    return param == str(value)

@@ -1,0 +1,92 @@
+"""Running a study: every (environment, configuration) pair is one Hydra multirun over its unfinished seeds."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from ideas.study.declaration import Study, matches
+from ideas.study.records import RunRecord, export_finished, study_runs
+
+
+def runs_of(runs: list[RunRecord], study: Study, env: str, config: str) -> dict[int, RunRecord]:
+    """Seed -> run for the finished runs of ``config`` on ``env`` (the latest one if a seed ran twice)."""
+    overrides = study.overrides(env, config)
+    seeds = study.seeds_for(env)
+    found: dict[int, RunRecord] = {}
+    for run in sorted(runs, key=lambda r: r.start_time):
+        seed = int(run.params["seed"])
+        if seed in seeds and matches(run.params, overrides):
+            found[seed] = run
+    return found
+
+
+def plan(
+    study: Study, envs: list[str], tracking_uri: str, exports: Path | None = None
+) -> list[tuple[str, str, list[int]]]:
+    """(environment, configuration, seeds still to run) for every pair with unfinished seeds; a run that is
+    FINISHED in the store or exported to ``exports`` is done."""
+    runs = study_runs(study.name, tracking_uri, exports)
+    todo = []
+    for env in envs:
+        for config in study.configurations_for(env):
+            done = runs_of(runs, study, env, config)
+            missing = [s for s in study.seeds_for(env) if s not in done]
+            if missing:
+                todo.append((env, config, missing))
+    return todo
+
+
+def multirun_command(study: Study, env: str, config: str, seeds: list[int], tracking_uri: str) -> list[str]:
+    """The ``python -m ideas.train -m ...`` command line (the package's entry point, so an installed package
+    needs no checkout) that runs ``seeds`` of ``config`` on ``env``."""
+    overrides = [f"{k}={_text(v)}" for k, v in study.overrides(env, config).items()]
+    return [
+        sys.executable,
+        "-m",
+        "ideas.train",
+        "-m",
+        *overrides,
+        f"mlflow.tracking_uri={tracking_uri}",
+        "seed=" + ",".join(str(s) for s in seeds),
+    ]
+
+
+def run(
+    study: Study, envs: list[str], tracking_uri: str, parallel: int, log_dir: Path, exports: Path | None = None
+) -> int:
+    """Run every unfinished (environment, configuration) multirun, ``parallel`` at a time, exporting the
+    finished runs to ``exports`` as each multirun ends; returns the number of failed multiruns."""
+    queue = plan(study, envs, tracking_uri, exports)
+    log_dir.mkdir(parents=True, exist_ok=True)
+    running: list[tuple[str, subprocess.Popen]] = []
+    failures = 0
+    while queue or running:
+        while queue and len(running) < parallel:
+            env, config, seeds = queue.pop(0)
+            label = f"{env}-{config}"
+            log = open(log_dir / f"{label}.log", "a")  # noqa: SIM115 - closed when the process ends
+            cmd = multirun_command(study, env, config, seeds, tracking_uri)
+            print(f"start {label} seeds {seeds}", flush=True)
+            running.append((label, subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT)))
+        time.sleep(1.0)
+        for label, proc in list(running):
+            if proc.poll() is not None:
+                running.remove((label, proc))
+                failures += proc.returncode != 0
+                print(f"done  {label} (exit {proc.returncode})", flush=True)
+                if exports is not None:
+                    written = export_finished(study.name, tracking_uri, exports)
+                    print(f"exported {len(written)} finished run(s) to {exports}", flush=True)
+    return failures
+
+
+def _text(value: Any) -> str:
+    if isinstance(value, bool):
+        return str(value).lower()
+    if isinstance(value, list | tuple):
+        return "[" + ",".join(_text(v) for v in value) + "]"
+    return str(value)

@@ -1,0 +1,206 @@
+"""The report of a study, read back from MLflow: learning curves with bootstrap bands and summary tables."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ideas.study.declaration import Study
+from ideas.study.launch import runs_of
+from ideas.study.records import RunRecord, study_runs
+from ideas.study.statistics import bootstrap_interval, iqm, mean_band, steps_to_threshold
+
+METRIC = "test/success_rate"
+REPORT_TAG = "ideas.study.report"
+
+
+@dataclass
+class ConfigResult:
+    """The finished seeds of one configuration on one environment.
+
+    Attributes:
+        seeds: the seeds found, sorted.
+        steps: (n_points,) env steps of the evaluations (common to all seeds).
+        curves: (n_seeds, n_points) test success rates.
+    """
+
+    label: str
+    seeds: list[int]
+    steps: np.ndarray
+    curves: np.ndarray
+
+    @property
+    def final(self) -> np.ndarray:
+        """(n_seeds,) success rate of the last evaluation."""
+        return self.curves[:, -1]
+
+    @property
+    def mean_success(self) -> np.ndarray:
+        """(n_seeds,) success averaged over all evaluations: the area under the evenly spaced learning curve.
+
+        Separates configurations that all end at the same final success but learn at different speeds.
+        """
+        return self.curves.mean(axis=1)
+
+    def steps_to(self, threshold: float) -> list[float | None]:
+        """Per seed, the env steps at which success first reached ``threshold`` (None: never)."""
+        return [steps_to_threshold(self.steps, c, threshold) for c in self.curves]
+
+    def censored_steps_to(self, threshold: float) -> tuple[np.ndarray, int]:
+        """(n_seeds,) env steps to ``threshold``, a seed that never reached it censored at the budget (its last
+        evaluation), and how many seeds were censored. Statistics of these values are lower bounds when any is."""
+        reached = self.steps_to(threshold)
+        budget = float(self.steps[-1])
+        values = np.array([budget if s is None else s for s in reached])
+        return values, sum(s is None for s in reached)
+
+
+def collect(study: Study, env: str, runs: list[RunRecord]) -> dict[str, ConfigResult]:
+    """Configuration label -> its finished runs' curves on ``env`` (configurations without runs are left out)."""
+    results = {}
+    for label in study.configurations_for(env):
+        by_seed = runs_of(runs, study, env, label)
+        if by_seed:
+            results[label] = curves_on_common_steps(label, {s: r.history(METRIC) for s, r in sorted(by_seed.items())})
+    return results
+
+
+def curves_on_common_steps(label: str, histories: dict[int, list[tuple[int, float]]]) -> ConfigResult:
+    """Align per-seed (step, value) histories on the env steps all of them have."""
+    common = sorted(set.intersection(*({step for step, _ in h} for h in histories.values())))
+    curves = []
+    for history in histories.values():
+        by_step = dict(history)
+        curves.append([by_step[s] for s in common])
+    return ConfigResult(label, sorted(histories), np.array(common, np.float64), np.array(curves, np.float64))
+
+
+def colours(study: Study) -> dict[str, Any]:
+    """One fixed colour per configuration, the same in every figure."""
+    from matplotlib import colormaps
+
+    cmap = colormaps["tab10" if len(study.configurations) <= 10 else "tab20"]
+    return {label: cmap(i) for i, label in enumerate(study.configurations)}
+
+
+def plot_curves(study: Study, env: str, results: dict[str, ConfigResult], path: Path, rng: np.random.Generator) -> Path:
+    """Test success vs env steps: mean over seeds with its 95% bootstrap band, per configuration.
+
+    One panel per entry of ``study.panels`` that shows a configuration no earlier panel showed (one panel with
+    everything if none are declared), and a last panel for configurations no declared panel names; a
+    configuration keeps its colour in every panel and figure.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib import pyplot as plt
+
+    palette = colours(study)
+    panels: dict[str, list[str]] = {}
+    for title, labels in (study.panels or {"": tuple(results)}).items():
+        shown = [c for c in labels if c in results]
+        if set(shown) - {c for drawn in panels.values() for c in drawn}:  # a panel must add a configuration
+            panels[title] = shown
+    undrawn = [c for c in results if not any(c in drawn for drawn in panels.values())]
+    if undrawn:
+        panels["other configurations"] = undrawn
+    fig, axes = plt.subplots(1, len(panels), figsize=(8 * len(panels), 5), dpi=120, sharey=True, squeeze=False)
+    for ax, (title, labels) in zip(axes[0], panels.items(), strict=True):
+        for label in labels:
+            result = results[label]
+            mean, low, high = mean_band(result.curves, rng)
+            ax.plot(result.steps, mean, color=palette[label], label=f"{label} (n={len(result.seeds)})", linewidth=1.8)
+            ax.fill_between(result.steps, low, high, color=palette[label], alpha=0.15, linewidth=0)
+        ax.axhline(study.threshold, color="grey", linestyle=":", linewidth=1)
+        ax.set_xlabel("env steps")
+        ax.set_ylim(-0.02, 1.02)
+        ax.set_title(title)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="lower right", ncol=2)
+    axes[0][0].set_ylabel("test success rate")
+    fig.suptitle(f"{study.name}: {env} (mean, 95% bootstrap band over seeds)")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def summary_table(study: Study, env: str, results: dict[str, ConfigResult], rng: np.random.Generator) -> str:
+    """Markdown table per configuration, each an IQM [95% CI] over seeds: final success, success averaged over
+    all evaluations, env steps to the threshold (seeds that never reached it censored at the budget and the
+    value marked ≥), and how many seeds reached it."""
+    t = study.threshold
+    lines = [
+        "| configuration | seeds | final success, IQM [95% CI] | mean success over all evaluations, IQM [95% CI] "
+        f"| env steps to {t:g}, IQM [95% CI]; a seed that never reached it counts as the budget (≥) "
+        f"| seeds reaching {t:g} |",
+        "|---|---|---|---|---|---|",
+    ]
+    asked = len(study.seeds_for(env))
+    for label in study.configurations_for(env):
+        result = results.get(label)
+        n_found = len(result.seeds) if result else 0
+        seeds = f"{n_found}/{asked}" + ("" if n_found == asked else " ⚠ incomplete")
+        if result is None:
+            lines.append(f"| {label} | {seeds} | – | – | – | – |")
+            continue
+        final = _iqm_with_interval(result.final, rng, "{:.2f}")
+        mean_success = _iqm_with_interval(result.mean_success, rng, "{:.2f}")
+        to_threshold, censored = result.censored_steps_to(t)
+        steps = ("≥ " if censored else "") + _iqm_with_interval(to_threshold, rng, "{:,.0f}")
+        reached = n_found - censored
+        lines.append(f"| {label} | {seeds} | {final} | {mean_success} | {steps} | {reached}/{n_found} |")
+    return "\n".join(lines)
+
+
+def _iqm_with_interval(values: np.ndarray, rng: np.random.Generator, fmt: str) -> str:
+    low, high = bootstrap_interval(values, iqm, rng)
+    return f"{fmt.format(iqm(values))} [{fmt.format(low)}, {fmt.format(high)}]"
+
+
+def write_report(
+    study: Study,
+    tracking_uri: str | None,
+    out_dir: Path,
+    log_to_mlflow: bool = True,
+    exports: Path | None = None,
+) -> Path:
+    """Write ``<env>_learning_curves.png`` per environment and ``tables.md`` to ``out_dir``; log them to MLflow.
+
+    The runs are the finished ones of the live store at ``tracking_uri`` (None: none) together with the
+    exports in ``exports``. Returns the path of the tables file.
+    """
+    out_dir.mkdir(parents=True, exist_ok=True)
+    rng = np.random.default_rng(0)
+    runs = study_runs(study.name, tracking_uri, exports)
+    sections = [f"# {study.name}: results\n"]
+    figures = []
+    for env in study.environments:
+        results = collect(study, env, runs)
+        seeds = ", ".join(map(str, study.seeds_for(env)))
+        settings = ", ".join(f"`{k}={v}`" for k, v in (study.common | study.environments[env].overrides).items())
+        sections.append(f"## {env}\n\nSeeds asked: {seeds}. Settings: {settings}.\n")
+        if not results:
+            sections.append("No finished runs.\n")
+            continue
+        figure = plot_curves(study, env, results, out_dir / f"{env}_learning_curves.png", rng)
+        figures.append(figure)
+        sections += [f"![{env}]({figure.name})\n", summary_table(study, env, results, rng) + "\n"]
+    tables = out_dir / "tables.md"
+    tables.write_text("\n".join(sections))
+    if log_to_mlflow and tracking_uri is not None:
+        _log_report(study, tracking_uri, [tables, *figures])
+    return tables
+
+
+def _log_report(study: Study, tracking_uri: str, paths: list[Path]) -> None:
+    import mlflow
+
+    mlflow.set_tracking_uri(tracking_uri)
+    mlflow.set_experiment(study.name)
+    with mlflow.start_run(run_name=f"{study.name} report", tags={REPORT_TAG: "true"}):
+        for path in paths:
+            mlflow.log_artifact(str(path))

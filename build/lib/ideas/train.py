@@ -1,0 +1,36 @@
+"""The training command: ``python -m ideas.train``, ``ideas-train`` or ``python experiment/train.py``.
+
+``algorithm=sac env=FetchReach [key=value ...]``; ``--help`` lists the config groups and keys;
+``mpirun -np N python -m ideas.train ...`` runs N workers.
+"""
+
+import sys
+
+import hydra
+from omegaconf import DictConfig
+
+from ideas.cli import composition_error, mpi_overrides, output_dir_problem, run_job
+from ideas.config import CONFIG_DIR
+from ideas.exit_codes import EXIT_BAD_INPUT
+
+
+@hydra.main(version_base=None, config_path=str(CONFIG_DIR), config_name="config")
+def hydra_task(cfg: DictConfig) -> None:
+    """Hydra task: validate, train, exit non-zero on failure."""
+    code = run_job(cfg)
+    if code:
+        sys.exit(code)
+
+
+def main() -> None:
+    """Check the command line in one line first (Hydra's own reports span many), then hand it to Hydra."""
+    problem = composition_error(sys.argv[1:], CONFIG_DIR) or output_dir_problem(sys.argv[1:])
+    if problem:
+        print(f"error: {problem}", file=sys.stderr)
+        sys.exit(EXIT_BAD_INPUT)
+    sys.argv += mpi_overrides(sys.argv[1:])
+    hydra_task()
+
+
+if __name__ == "__main__":
+    main()

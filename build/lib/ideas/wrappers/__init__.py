@@ -1,0 +1,1 @@
+"""Gymnasium wrappers applied by the env factory."""
