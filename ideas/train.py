@@ -9,9 +9,10 @@ import sys
 import hydra
 from omegaconf import DictConfig
 
-from ideas.cli import composition_error, mpi_overrides, output_dir_problem, run_job
+from ideas.cli import composition_error, help_text, mpi_overrides, output_dir_problem, run_job
 from ideas.config import CONFIG_DIR
 from ideas.exit_codes import EXIT_BAD_INPUT
+from ideas.hyperparameters import ConfigError
 
 
 @hydra.main(version_base=None, config_path=str(CONFIG_DIR), config_name="config")
@@ -28,6 +29,13 @@ def main() -> None:
     if problem:
         print(f"error: {problem}", file=sys.stderr)
         sys.exit(EXIT_BAD_INPUT)
+    if "--help" in sys.argv[1:] or "-h" in sys.argv[1:]:
+        try:
+            print(help_text(sys.argv[1:], CONFIG_DIR))
+        except ConfigError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            sys.exit(EXIT_BAD_INPUT)
+        return
     sys.argv += mpi_overrides(sys.argv[1:])
     hydra_task()
 
