@@ -40,8 +40,9 @@ def run_job(cfg: DictConfig) -> int:
         lock = claim_on_root(output_dir, resuming=resumed is not None)
     except (ConfigError, OmegaConfBaseException) as exc:
         message = str(exc).splitlines()[0]
+        label = sweep_job_label()
         if mpi.is_root():
-            print(f"error: {message}", file=sys.stderr)
+            print(f"error: {label + ': ' if label else ''}{message}", file=sys.stderr)
             remove_unused_output_dir(hydra_dir)
         return EXIT_BAD_INPUT
     from ideas.runner import execute
@@ -68,6 +69,17 @@ def remove_unused_output_dir(directory: Path) -> None:
         with contextlib.suppress(OSError):
             directory.parent.rmdir()
             directory.parent.parent.rmdir()
+
+
+def sweep_job_label() -> str | None:
+    """``job #N (its overrides)`` inside a Hydra sweep (``-m``), else None."""
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
+
+    config = HydraConfig.get()
+    if config.mode != RunMode.MULTIRUN:
+        return None
+    return f"job #{config.job.num} ({' '.join(config.overrides.task)})"
 
 
 def claim_on_root(output_dir: Path, resuming: bool) -> IO[str] | None:
@@ -125,14 +137,20 @@ def check_writable(directory: Path) -> None:
 def composition_error(argv: list[str], config_dir: Path) -> str | None:
     """One line describing why Hydra cannot compose ``argv`` (unknown group option or key), else None.
 
-    Hydra's own report of these errors spans many lines; this check composes the same overrides first.
-    Command lines with flags or a changed config search path are left to Hydra.
+    Hydra's own report of these errors spans many lines; this check composes the same overrides first (for
+    a sweep, ``-m``, every swept key with its first value; each job's values are validated as it starts).
+    Command lines with other flags or a changed config search path are left to Hydra.
     """
-    if any(a.startswith(("-", "hydra.searchpath", "hydra/")) for a in argv):
+    other_flags = [a for a in argv if a.startswith("-") and a not in ("-m", "--multirun")]
+    if other_flags or any(a.startswith(("hydra.searchpath", "hydra/")) for a in argv):
         return None
-    argv = [a for a in argv if not a.startswith("hydra.")]
     from hydra import compose, initialize_config_dir
     from hydra.errors import HydraException, MissingConfigException
+
+    try:
+        argv = [first_sweep_value(a) for a in argv if not a.startswith(("-", "hydra."))]
+    except HydraException as exc:
+        return f"{str(exc).splitlines()[0]} Bad override syntax; `--help` lists the keys."
 
     try:
         with initialize_config_dir(config_dir=str(config_dir.resolve()), version_base=None):
@@ -153,6 +171,16 @@ def composition_error(argv: list[str], config_dir: Path) -> str | None:
             )
         return f"{first} Unknown key or bad override syntax; `--help` lists the keys."
     return None
+
+
+def first_sweep_value(override: str) -> str:
+    """``key=a,b`` (a sweep) -> ``key=a``; any other override unchanged."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    (parsed,) = OverridesParser.create().parse_overrides([override])
+    if not parsed.is_sweep_override():
+        return override
+    return f"{parsed.get_key_element()}={next(parsed.sweep_string_iterator())}"
 
 
 def output_dir_problem(argv: list[str]) -> str | None:

@@ -8,7 +8,7 @@ import pytest
 import torch
 from mlflow.tracking import MlflowClient
 
-from tests.conftest import TRAIN, experiment_id, run_train, tracking_uri
+from tests.conftest import TINY, TRAIN, experiment_id, run_train, tracking_uri
 
 
 @pytest.mark.parametrize(
@@ -139,3 +139,30 @@ def test_a_rejected_command_leaves_no_output_folder_behind(tmp_path):
     result = subprocess.run(cmd, capture_output=True, text=True, timeout=60, cwd=tmp_path, env=env)
     assert result.returncode == 2
     assert list(tmp_path.iterdir()) == []  # neither outputs/<date>/<time>/ nor an MLflow store
+
+
+def sweep(tmp_path, *overrides):
+    """``train.py -m <overrides>`` (the flag must come first) into the test's store and sweep folder."""
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    store = [f"mlflow.tracking_uri={tracking_uri(tmp_path)}", f"hydra.sweep.dir={tmp_path / 'sweep'}"]
+    cmd = [sys.executable, str(TRAIN), "-m", *overrides, *store]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=240, cwd=tmp_path, env=env)
+
+
+def test_a_sweep_with_an_unknown_key_is_one_line(tmp_path):
+    result = sweep(tmp_path, "nokey=1,2")
+    errors = [line for line in result.stderr.splitlines() if line.startswith("error:")]
+    assert result.returncode == 2 and errors == [
+        "error: Could not override 'nokey'. Unknown key or bad override syntax; `--help` lists the keys."
+    ], result.stderr
+
+
+def test_a_sweep_goes_past_a_rejected_job_and_names_it(tmp_path):
+    tiny = [o for o in TINY if not o.startswith("n_epochs=")]
+    result = sweep(tmp_path, *tiny, "n_epochs=1", "algorithm.gamma=2.0,0.9")
+    assert result.returncode == 1, result.stderr[-2000:]
+    errors = [line for line in result.stderr.splitlines() if line.startswith("error:")]
+    assert errors[0].startswith("error: job #0 (") and "algorithm.gamma=2.0 is out of range" in errors[0]
+    assert errors[-1].startswith("error: 1 sweep job(s) failed: job #0 (")
+    (run,) = MlflowClient(tracking_uri(tmp_path)).search_runs(experiment_ids=[experiment_id(tmp_path)])
+    assert run.info.status == "FINISHED" and run.data.params["algorithm.gamma"] == "0.9"  # job #1 ran
