@@ -1,0 +1,96 @@
+"""Rollout speed: env steps per second of the framework's exploration episodes, policy call included.
+
+    python benchmarks/rollout_speed.py [--env BlockStack] [--episodes 40] [--repetitions 5]
+
+A/B of the grad mode around the per-step policy call (``torch.no_grad`` against ``torch.inference_mode``),
+interleaved in one process (medians), with the bare env stepped by random actions as the ceiling. No updates:
+this isolates what the policy call costs per env step. Prints a markdown table and writes it to
+``benchmarks/results/rollout_speed.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import statistics
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from ideas.config import spec_from_overrides
+from ideas.framework import Framework
+from ideas.runner import build_agent
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def with_grad_mode(agent: Framework, mode: Callable[[], contextlib.AbstractContextManager]) -> Callable[[], None]:
+    """One exploration episode whose policy calls run under ``mode``."""
+    act = type(agent).act
+
+    def act_under_mode(inputs: torch.Tensor, deterministic: bool) -> torch.Tensor:
+        with mode():
+            return act(agent, inputs, deterministic)
+
+    def episode() -> None:
+        agent.act = act_under_mode
+        agent.collect_episode()
+
+    return episode
+
+
+def random_episode(agent: Framework) -> Callable[[], None]:
+    env, rng = agent.env, np.random.default_rng(0)
+
+    def episode() -> None:
+        env.reset()
+        for _ in range(agent.horizon):
+            env.step(rng.uniform(-1.0, 1.0, agent.act_dim))
+
+    return episode
+
+
+def steps_per_second(agent: Framework, episode: Callable[[], None], episodes: int) -> float:
+    start = time.perf_counter()
+    for _ in range(episodes):
+        episode()
+    return episodes * agent.horizon / (time.perf_counter() - start)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--env", default="BlockStack")
+    parser.add_argument("--episodes", type=int, default=40)
+    parser.add_argument("--repetitions", type=int, default=5)
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    agent = build_agent(spec_from_overrides([f"env={args.env}", "algorithm.random_eps=0.0"]))
+    variants = {
+        "policy under torch.no_grad (before)": with_grad_mode(agent, torch.no_grad),
+        "policy under torch.inference_mode": with_grad_mode(agent, torch.inference_mode),
+        "random actions, no policy (ceiling)": random_episode(agent),
+    }
+    rates: dict[str, list[float]] = {name: [] for name in variants}
+    for _ in range(args.repetitions):
+        for name, episode in variants.items():
+            rates[name].append(steps_per_second(agent, episode, args.episodes))
+    lines = [
+        f"## Rollout speed on {args.env} (`python benchmarks/rollout_speed.py`)",
+        "",
+        f"Exploration episodes of the {agent.hp.hidden} policy, one thread, medians of {args.repetitions} × "
+        f"{args.episodes} episodes, no updates.",
+        "",
+        "| variant | env steps/s |",
+        "|---|---|",
+    ]
+    lines += [f"| {name} | {statistics.median(values):.0f} |" for name, values in rates.items()]
+    text = "\n".join(lines)
+    print(text)
+    (ROOT / "benchmarks" / "results" / "rollout_speed.md").write_text(text + "\n")
+
+
+if __name__ == "__main__":
+    main()
