@@ -28,5 +28,7 @@ setup(
     extras_require={
         "dev": ["pytest>=8", "ruff>=0.5", "scipy>=1.10"],
         "bench": ["stable-baselines3>=2.3"],
+        # Hydra's submitit launcher: study seeds as SLURM jobs (hydra/launcher=submitit_slurm), or local processes.
+        "cluster": ["hydra-submitit-launcher>=1.2"],
     },
 )

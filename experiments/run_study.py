@@ -26,6 +26,13 @@ def main() -> int:
     parser.add_argument("--logs", type=Path, default=Path("multirun/logs"), help="folder of the multirun logs")
     parser.add_argument("--exports", type=Path, help="run exports (default: experiments/results/<study>/runs)")
     parser.add_argument("--dry-run", action="store_true", help="print the commands instead of running them")
+    parser.add_argument(
+        "--hydra",
+        action="append",
+        default=[],
+        metavar="OVERRIDE",
+        help="added to every multirun, e.g. --hydra hydra/launcher=submitit_slurm --hydra hydra.launcher.partition=gpu",
+    )
     args = parser.parse_args()
     try:
         study = load_study(resolve_study_path(args.study, HERE))
@@ -40,9 +47,9 @@ def main() -> int:
     exports = args.exports or HERE / "results" / study.name / "runs"
     if args.dry_run:
         for env, config, seeds in plan(study, envs, args.tracking_uri, exports):
-            print(" ".join(multirun_command(study, env, config, seeds, args.tracking_uri)))
+            print(" ".join(multirun_command(study, env, config, seeds, args.tracking_uri, tuple(args.hydra))))
         return 0
-    failures = run(study, envs, args.tracking_uri, args.parallel, args.logs, exports)
+    failures = run(study, envs, args.tracking_uri, args.parallel, args.logs, exports, tuple(args.hydra))
     return 1 if failures else 0
 
 

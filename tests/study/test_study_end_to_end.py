@@ -60,3 +60,18 @@ def test_tiny_study_runs_continues_and_reports(tmp_path):
     rebuilt = script(tmp_path, "report.py", str(study), "--out", str(tmp_path / "rebuilt"), "--no-mlflow")
     assert rebuilt.returncode == 0, rebuilt.stderr
     assert (tmp_path / "rebuilt" / "tables.md").read_text() == text
+
+
+def test_a_study_runs_its_seeds_through_hydras_submitit_launcher(tmp_path):
+    """The cluster path (hydra/launcher=submitit_slurm on SLURM), tested with submitit's local executor."""
+    declaration = dict(TINY_STUDY, name="submitit_study", seeds=[1, 2], configurations={"sac": {"algorithm": "sac"}})
+    study = tmp_path / "submitit_study.yaml"
+    study.write_text(yaml.safe_dump(declaration))
+    launcher = ["--hydra", "hydra/launcher=submitit_local", "--hydra", "hydra.launcher.timeout_min=10"]
+    result = script(tmp_path, "run_study.py", str(study), *launcher)
+    assert result.returncode == 0, result.stdout + result.stderr
+    client = MlflowClient(f"sqlite:///{tmp_path / 'm.db'}")
+    runs = client.search_runs([client.get_experiment_by_name("submitit_study").experiment_id])
+    assert sorted(r.data.params["seed"] for r in runs) == ["1", "2"]
+    assert all(r.info.status == "FINISHED" for r in runs)
+    assert list((tmp_path / "multirun").rglob(".submitit"))  # the jobs went through submitit
