@@ -5,8 +5,9 @@ from __future__ import annotations
 import contextlib
 import re
 import sys
+from dataclasses import dataclass
 from pathlib import Path
-from typing import IO
+from typing import IO, TYPE_CHECKING, Any
 
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
@@ -15,29 +16,58 @@ from ideas import mpi
 from ideas.exit_codes import EXIT_BAD_INPUT
 from ideas.hyperparameters import ConfigError
 
+if TYPE_CHECKING:
+    from ideas.config import RunSpec
+
+
+@dataclass
+class ValidatedRun:
+    """A command line that passed every check: the run, its config and where it writes."""
+
+    spec: RunSpec
+    config: dict[str, Any]
+    output_dir: Path
+    resumed: dict[str, Any] | None
+
+
+def validate(config: dict[str, Any], overrides: list[str], output_dir: Path) -> ValidatedRun:
+    """Every check of a composed config before anything starts (no env, no MLflow run, nothing written
+    but a probe file): settings, resume target, output directory, tracking store, video backend.
+
+    Args:
+        config: the composed config as a plain dict (interpolations resolved, no ``hydra`` node).
+        overrides: the command line's overrides (a resumed run may change only some keys).
+        output_dir: where Hydra would put the run.
+
+    Raises:
+        ConfigError: one line naming the problem and the fix.
+    """
+    from ideas.config import load_spec
+
+    resumed = None
+    if config.get("resume"):
+        from ideas.resume import prepare
+
+        config, resumed = prepare(config, overrides)
+        output_dir = Path(resumed["run_dir"])
+    spec = load_spec(config)
+    check_writable(output_dir)
+    check_tracking(spec.run.mlflow.tracking_uri, spec.run.mlflow.experiment)
+    if spec.run.video:
+        check_video()
+    return ValidatedRun(spec, config, output_dir, resumed)
+
 
 def run_job(cfg: DictConfig) -> int:
     """Validate ``cfg`` and train; returns the exit code (2 for bad input, before any env or MLflow run)."""
     from hydra.core.hydra_config import HydraConfig
 
-    from ideas.config import load_spec
-
-    resumed = None
-    hydra_dir = output_dir = Path(HydraConfig.get().runtime.output_dir)
+    hydra_dir = Path(HydraConfig.get().runtime.output_dir)
     try:
         container = OmegaConf.to_container(cfg, resolve=True)
         container.pop("hydra", None)
-        if container.get("resume"):
-            from ideas.resume import prepare
-
-            container, resumed = prepare(container, list(HydraConfig.get().overrides.task))
-            output_dir = Path(resumed["run_dir"])
-        spec = load_spec(container)
-        check_writable(output_dir)
-        check_tracking(spec.run.mlflow.tracking_uri, spec.run.mlflow.experiment)
-        if spec.run.video:
-            check_video()
-        lock = claim_on_root(output_dir, resuming=resumed is not None)
+        run = validate(container, list(HydraConfig.get().overrides.task), hydra_dir)
+        lock = claim_on_root(run.output_dir, resuming=run.resumed is not None)
     except (ConfigError, OmegaConfBaseException) as exc:
         message = str(exc).splitlines()[0]
         label = sweep_job_label()
@@ -48,7 +78,7 @@ def run_job(cfg: DictConfig) -> int:
     from ideas.runner import execute
 
     try:
-        return execute(spec, container, output_dir, resumed)
+        return execute(run.spec, run.config, run.output_dir, run.resumed)
     finally:
         if lock is not None:
             lock.close()

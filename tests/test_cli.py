@@ -3,17 +3,21 @@
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 import torch
+from hydra import compose, initialize_config_dir
 from mlflow.tracking import MlflowClient
+from omegaconf import OmegaConf
+from omegaconf.errors import OmegaConfBaseException
 
+from ideas.cli import composition_error, output_dir_problem, validate
+from ideas.config import CONFIG_DIR
+from ideas.hyperparameters import ConfigError
 from tests.conftest import TINY, TRAIN, experiment_id, run_train, tracking_uri
 
-
-@pytest.mark.parametrize(
-    ("override", "expected"),
-    [
+BAD_INPUT = [
         ("algorithm=nope", "error: unknown algorithm 'nope'; available: sac, variance_sac"),
         ("env=Nowhere", "error: unknown env 'Nowhere'; available: AntReach, BlockStack, FetchPush, FetchReach"),
         ("nokey=1", "error: Could not override 'nokey'."),
@@ -64,16 +68,53 @@ from tests.conftest import TINY, TRAIN, experiment_id, run_train, tracking_uri
         ("hydra.run.dir=/proc/ideas-out", "error: output directory /proc/ideas-out cannot be created"),
         *([] if torch.cuda.is_available() else [("device=cuda", "error: device=cuda, but this torch")]),
         ("hydra.run.dir={tmp}/blocker/out", "error: output directory {tmp}/blocker/out cannot be created"),
-    ],
-)
-def test_bad_input_exits_with_one_line_and_no_run(tmp_path, override, expected):
+    ]
+
+
+def rejection(tmp_path, *overrides):
+    """The one error line the command would print, reached in-process through the CLI's own checks."""
+    given = {a.split("=", 1)[0] for a in overrides}
+    defaults = [f"mlflow.tracking_uri={tracking_uri(tmp_path)}", f"hydra.run.dir={tmp_path / 'out'}"]
+    argv = [*(d for d in defaults if d.split("=", 1)[0] not in given), *overrides]
+    problem = composition_error(argv, CONFIG_DIR) or output_dir_problem(argv)
+    if problem:
+        return f"error: {problem}"
+    run_dir = Path(next(a.split("=", 1)[1] for a in argv if a.startswith("hydra.run.dir=")))
+    try:
+        with initialize_config_dir(config_dir=str(CONFIG_DIR), version_base=None):
+            composed = compose("config", overrides=[a for a in argv if not a.startswith("hydra.")])
+        config = OmegaConf.to_container(composed, resolve=True)
+        validate(config, argv, run_dir)
+    except (ConfigError, OmegaConfBaseException) as exc:
+        return f"error: {str(exc).splitlines()[0]}"
+    return None
+
+
+@pytest.mark.parametrize(("override", "expected"), BAD_INPUT)
+def test_bad_input_is_one_line_naming_the_key(tmp_path, override, expected):
     (tmp_path / "blocker").write_text("a file where a folder would have to be")
     override, expected = override.format(tmp=tmp_path), expected.format(tmp=tmp_path)
-    result = run_train(tmp_path, *override.split(), timeout=60)
+    message = rejection(tmp_path, *override.split())
+    assert message is not None and message.startswith(expected), message
+    assert "\n" not in message
+    assert not (tmp_path / "mlflow.db").exists()  # no MLflow run was created, so none is left RUNNING
+
+
+@pytest.mark.parametrize(
+    ("override", "expected"),
+    [
+        ("algorithm.gamma=1.0", "error: algorithm.gamma=1.0 is out of range"),
+        ("env=Nowhere", "error: unknown env 'Nowhere'"),
+        ("mlflow.tracking_uri=foo://bar", "error: mlflow.tracking_uri=foo://bar is not a tracking URI MLflow knows"),
+    ],
+)
+def test_bad_input_exits_with_code_2_one_line_and_no_run(tmp_path, override, expected):
+    """The process contract, end to end for a few cases (the table above goes through the same checks)."""
+    result = run_train(tmp_path, override, timeout=60)
     assert result.returncode == 2
     lines = [line for line in result.stderr.strip().splitlines() if line.startswith("error:")]
     assert len(lines) == 1 and lines[0].startswith(expected), result.stderr
-    assert not (tmp_path / "mlflow.db").exists()  # no MLflow run was created, so none is left RUNNING
+    assert not (tmp_path / "mlflow.db").exists()
 
 
 def test_help_lists_the_config_groups(tmp_path):
