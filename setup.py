@@ -7,7 +7,7 @@ setup(
     version="0.1.0",
     description="Goal-conditioned deep RL in MuJoCo: SAC, HER, MPI workers, Hydra and MLflow.",
     packages=find_packages(include=["ideas", "ideas.*"]),
-    package_data={"ideas": ["conf/*.yaml", "conf/*/*.yaml", "envs/assets/*.xml"]},
+    package_data={"ideas": ["conf/*.yaml", "conf/*/*.yaml", "conf/hydra/*/*.yaml", "envs/assets/*.xml"]},
     entry_points={"console_scripts": ["ideas-train = ideas.train:main"]},
     python_requires=">=3.10",
     install_requires=[

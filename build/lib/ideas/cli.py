@@ -5,8 +5,9 @@ from __future__ import annotations
 import contextlib
 import re
 import sys
+from dataclasses import dataclass
 from pathlib import Path
-from typing import IO
+from typing import IO, TYPE_CHECKING, Any
 
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
@@ -15,39 +16,69 @@ from ideas import mpi
 from ideas.exit_codes import EXIT_BAD_INPUT
 from ideas.hyperparameters import ConfigError
 
+if TYPE_CHECKING:
+    from ideas.config import RunSpec
+
+
+@dataclass
+class ValidatedRun:
+    """A command line that passed every check: the run, its config and where it writes."""
+
+    spec: RunSpec
+    config: dict[str, Any]
+    output_dir: Path
+    resumed: dict[str, Any] | None
+
+
+def validate(config: dict[str, Any], overrides: list[str], output_dir: Path) -> ValidatedRun:
+    """Every check of a composed config before anything starts (no env, no MLflow run, nothing written
+    but a probe file): settings, resume target, output directory, tracking store, video backend.
+
+    Args:
+        config: the composed config as a plain dict (interpolations resolved, no ``hydra`` node).
+        overrides: the command line's overrides (a resumed run may change only some keys).
+        output_dir: where Hydra would put the run.
+
+    Raises:
+        ConfigError: one line naming the problem and the fix.
+    """
+    from ideas.config import load_spec
+
+    resumed = None
+    if config.get("resume"):
+        from ideas.resume import prepare
+
+        config, resumed = prepare(config, overrides)
+        output_dir = Path(resumed["run_dir"])
+    spec = load_spec(config)
+    check_writable(output_dir)
+    check_tracking(spec.run.mlflow.tracking_uri, spec.run.mlflow.experiment)
+    if spec.run.video:
+        check_video()
+    return ValidatedRun(spec, config, output_dir, resumed)
+
 
 def run_job(cfg: DictConfig) -> int:
     """Validate ``cfg`` and train; returns the exit code (2 for bad input, before any env or MLflow run)."""
     from hydra.core.hydra_config import HydraConfig
 
-    from ideas.config import load_spec
-
-    resumed = None
-    hydra_dir = output_dir = Path(HydraConfig.get().runtime.output_dir)
+    hydra_dir = Path(HydraConfig.get().runtime.output_dir)
     try:
         container = OmegaConf.to_container(cfg, resolve=True)
         container.pop("hydra", None)
-        if container.get("resume"):
-            from ideas.resume import prepare
-
-            container, resumed = prepare(container, list(HydraConfig.get().overrides.task))
-            output_dir = Path(resumed["run_dir"])
-        spec = load_spec(container)
-        check_writable(output_dir)
-        check_tracking(spec.run.mlflow.tracking_uri, spec.run.mlflow.experiment)
-        if spec.run.video:
-            check_video()
-        lock = claim_on_root(output_dir, resuming=resumed is not None)
+        run = validate(container, list(HydraConfig.get().overrides.task), hydra_dir)
+        lock = claim_on_root(run.output_dir, resuming=run.resumed is not None)
     except (ConfigError, OmegaConfBaseException) as exc:
         message = str(exc).splitlines()[0]
+        label = sweep_job_label()
         if mpi.is_root():
-            print(f"error: {message}", file=sys.stderr)
+            print(f"error: {label + ': ' if label else ''}{message}", file=sys.stderr)
             remove_unused_output_dir(hydra_dir)
         return EXIT_BAD_INPUT
     from ideas.runner import execute
 
     try:
-        return execute(spec, container, output_dir, resumed)
+        return execute(run.spec, run.config, run.output_dir, run.resumed)
     finally:
         if lock is not None:
             lock.close()
@@ -68,6 +99,17 @@ def remove_unused_output_dir(directory: Path) -> None:
         with contextlib.suppress(OSError):
             directory.parent.rmdir()
             directory.parent.parent.rmdir()
+
+
+def sweep_job_label() -> str | None:
+    """``job #N (its overrides)`` inside a Hydra sweep (``-m``), else None."""
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
+
+    config = HydraConfig.get()
+    if config.mode != RunMode.MULTIRUN:
+        return None
+    return f"job #{config.job.num} ({' '.join(config.overrides.task)})"
 
 
 def claim_on_root(output_dir: Path, resuming: bool) -> IO[str] | None:
@@ -125,14 +167,20 @@ def check_writable(directory: Path) -> None:
 def composition_error(argv: list[str], config_dir: Path) -> str | None:
     """One line describing why Hydra cannot compose ``argv`` (unknown group option or key), else None.
 
-    Hydra's own report of these errors spans many lines; this check composes the same overrides first.
-    Command lines with flags or a changed config search path are left to Hydra.
+    Hydra's own report of these errors spans many lines; this check composes the same overrides first (for
+    a sweep, ``-m``, every swept key with its first value; each job's values are validated as it starts).
+    Command lines with other flags or a changed config search path are left to Hydra.
     """
-    if any(a.startswith(("-", "hydra.searchpath", "hydra/")) for a in argv):
+    other_flags = [a for a in argv if a.startswith("-") and a not in ("-m", "--multirun")]
+    if other_flags or any(a.startswith(("hydra.searchpath", "hydra/")) for a in argv):
         return None
-    argv = [a for a in argv if not a.startswith("hydra.")]
     from hydra import compose, initialize_config_dir
     from hydra.errors import HydraException, MissingConfigException
+
+    try:
+        argv = [first_sweep_value(a) for a in argv if not a.startswith(("-", "hydra."))]
+    except HydraException as exc:
+        return f"{str(exc).splitlines()[0]} Bad override syntax; `--help` lists the keys."
 
     try:
         with initialize_config_dir(config_dir=str(config_dir.resolve()), version_base=None):
@@ -155,6 +203,16 @@ def composition_error(argv: list[str], config_dir: Path) -> str | None:
     return None
 
 
+def first_sweep_value(override: str) -> str:
+    """``key=a,b`` (a sweep) -> ``key=a``; any other override unchanged."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    (parsed,) = OverridesParser.create().parse_overrides([override])
+    if not parsed.is_sweep_override():
+        return override
+    return f"{parsed.get_key_element()}={next(parsed.sweep_string_iterator())}"
+
+
 def output_dir_problem(argv: list[str]) -> str | None:
     """One line if Hydra could not create its output directory (``hydra.run.dir`` or ``./outputs``), else None."""
     from ideas.writable import unwritable_ancestor
@@ -165,6 +223,56 @@ def output_dir_problem(argv: list[str]) -> str | None:
         return None
     fix = "choose one with hydra.run.dir=<dir>"
     return f"output directory {target} cannot be created ({blocker} is not writable); {fix}"
+
+
+def help_text(argv: list[str], config_dir: Path) -> str:
+    """``--help``: the config groups and every key of the configuration ``argv`` selects, with its value,
+    its type and range and its help, as the settings, the plugin and the env declare them."""
+    import dataclasses
+
+    from ideas.config import spec_from_overrides
+    from ideas.hyperparameters import allowed_text, declared_types, dotted
+
+    overrides = [a for a in argv if not a.startswith(("-", "hydra"))]
+    spec = spec_from_overrides(overrides, config_dir)
+
+    def rows(instance: object, prefix: str) -> list[str]:
+        lines, hints = [], declared_types(type(instance))
+        for field in dataclasses.fields(instance):
+            value, key = getattr(instance, field.name), dotted(prefix, field.name)
+            if dataclasses.is_dataclass(value):
+                lines += rows(value, key)
+            else:
+                shown = yaml_text(value)
+                lines.append(f"  {key}={shown}  ({allowed_text(field, hints[field.name])}) {field.metadata['help']}")
+        return lines
+
+    groups = {g: sorted(p.stem for p in (config_dir / g).glob("*.yaml")) for g in ("algorithm", "env")}
+    return "\n".join(
+        [
+            "python -m ideas.train [group=option ...] [key=value ...]   (also: experiment/train.py, ideas-train)",
+            "",
+            "Config groups (choose one with group=option):",
+            *(f"  {group}: {', '.join(options)}" for group, options in groups.items()),
+            "",
+            f"Keys of algorithm={spec.algorithm_name} env={spec.env_name} (value, allowed, help); "
+            "`algorithm=<name> env=<name> --help` shows another plugin's or env's:",
+            *rows(spec.run, ""),
+            *rows(spec.algorithm_hp, "algorithm"),
+            *rows(spec.env_params, "env"),
+            "",
+            "Hydra: --cfg job prints the composed config, -m key=a,b sweeps, --hydra-help shows Hydra's own flags.",
+        ]
+    )
+
+
+def yaml_text(value: object) -> str:
+    """A value as it is typed on the command line: true, null, [256,256]."""
+    if isinstance(value, bool) or value is None:
+        return {True: "true", False: "false", None: "null"}[value]
+    if isinstance(value, tuple):
+        return "[" + ",".join(map(yaml_text, value)) + "]"
+    return str(value)
 
 
 def mpi_overrides(argv: list[str]) -> list[str]:

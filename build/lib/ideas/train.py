@@ -9,17 +9,25 @@ import sys
 import hydra
 from omegaconf import DictConfig
 
-from ideas.cli import composition_error, mpi_overrides, output_dir_problem, run_job
+from ideas.cli import composition_error, help_text, mpi_overrides, output_dir_problem, run_job, sweep_job_label
 from ideas.config import CONFIG_DIR
 from ideas.exit_codes import EXIT_BAD_INPUT
+from ideas.hyperparameters import ConfigError
+
+# Jobs of a sweep (-m) that failed: a sweep goes on past them and ends non-zero, saying which.
+failed_jobs: list[str] = []
 
 
 @hydra.main(version_base=None, config_path=str(CONFIG_DIR), config_name="config")
 def hydra_task(cfg: DictConfig) -> None:
-    """Hydra task: validate, train, exit non-zero on failure."""
+    """Hydra task: validate, train, exit non-zero on failure (in a sweep: record it and go on)."""
     code = run_job(cfg)
-    if code:
+    if not code:
+        return
+    label = sweep_job_label()
+    if label is None:
         sys.exit(code)
+    failed_jobs.append(f"{label} (exit {code})")
 
 
 def main() -> None:
@@ -28,8 +36,18 @@ def main() -> None:
     if problem:
         print(f"error: {problem}", file=sys.stderr)
         sys.exit(EXIT_BAD_INPUT)
+    if "--help" in sys.argv[1:] or "-h" in sys.argv[1:]:
+        try:
+            print(help_text(sys.argv[1:], CONFIG_DIR))
+        except ConfigError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            sys.exit(EXIT_BAD_INPUT)
+        return
     sys.argv += mpi_overrides(sys.argv[1:])
     hydra_task()
+    if failed_jobs:
+        print(f"error: {len(failed_jobs)} sweep job(s) failed: {'; '.join(failed_jobs)}", file=sys.stderr)
+        sys.exit(1)
 
 
 if __name__ == "__main__":

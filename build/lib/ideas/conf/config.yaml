@@ -5,6 +5,7 @@ defaults:
   - _self_
   - algorithm: sac
   - env: FetchReach
+  - override hydra/job_logging: ideas   # log lines to <run dir>/train.log, warnings on the console
 
 seed: 1
 n_epochs: 10
@@ -28,7 +29,3 @@ hydra:
     dir: outputs/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
   sweep:
     dir: multirun/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
-  job_logging:             # log lines go to <run dir>/train.log; the console shows warnings and the progress bar
-    handlers:
-      console:
-        level: WARNING

@@ -40,9 +40,12 @@ def plan(
     return todo
 
 
-def multirun_command(study: Study, env: str, config: str, seeds: list[int], tracking_uri: str) -> list[str]:
+def multirun_command(
+    study: Study, env: str, config: str, seeds: list[int], tracking_uri: str, hydra_args: tuple[str, ...] = ()
+) -> list[str]:
     """The ``python -m ideas.train -m ...`` command line (the package's entry point, so an installed package
-    needs no checkout) that runs ``seeds`` of ``config`` on ``env``."""
+    needs no checkout) that runs ``seeds`` of ``config`` on ``env``; ``hydra_args`` are added to it, e.g.
+    ``hydra/launcher=submitit_slurm`` and that launcher's settings, to run the seeds as cluster jobs."""
     overrides = [f"{k}={_text(v)}" for k, v in study.overrides(env, config).items()]
     return [
         sys.executable,
@@ -52,11 +55,18 @@ def multirun_command(study: Study, env: str, config: str, seeds: list[int], trac
         *overrides,
         f"mlflow.tracking_uri={tracking_uri}",
         "seed=" + ",".join(str(s) for s in seeds),
+        *hydra_args,
     ]
 
 
 def run(
-    study: Study, envs: list[str], tracking_uri: str, parallel: int, log_dir: Path, exports: Path | None = None
+    study: Study,
+    envs: list[str],
+    tracking_uri: str,
+    parallel: int,
+    log_dir: Path,
+    exports: Path | None = None,
+    hydra_args: tuple[str, ...] = (),
 ) -> int:
     """Run every unfinished (environment, configuration) multirun, ``parallel`` at a time, exporting the
     finished runs to ``exports`` as each multirun ends; returns the number of failed multiruns."""
@@ -69,7 +79,7 @@ def run(
             env, config, seeds = queue.pop(0)
             label = f"{env}-{config}"
             log = open(log_dir / f"{label}.log", "a")  # noqa: SIM115 - closed when the process ends
-            cmd = multirun_command(study, env, config, seeds, tracking_uri)
+            cmd = multirun_command(study, env, config, seeds, tracking_uri, hydra_args)
             print(f"start {label} seeds {seeds}", flush=True)
             running.append((label, subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT)))
         time.sleep(1.0)
