@@ -1,6 +1,7 @@
 """The package without the checkout: a non-editable install trains with its own config and assets."""
 
 import os
+import shutil
 import subprocess
 import sys
 
@@ -8,9 +9,11 @@ from tests.conftest import ROOT, TINY
 
 
 def test_a_non_editable_install_trains_from_anywhere(tmp_path):
-    target = tmp_path / "site"
-    install = [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--no-build-isolation"]
-    result = subprocess.run([*install, "--target", str(target), str(ROOT)], capture_output=True, text=True, timeout=300)
+    source, target = tmp_path / "source", tmp_path / "site"
+    skip = shutil.ignore_patterns(".git", ".ci-venv", "build", "*.egg-info", "outputs", "multirun", "__pycache__")
+    shutil.copytree(ROOT, source, ignore=skip)  # the build writes next to setup.py: never into the checkout
+    install = [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--no-build-isolation", "--target"]
+    result = subprocess.run([*install, str(target), str(source)], capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr[-2000:]
     assert (target / "ideas" / "conf" / "env" / "BlockStack.yaml").is_file()
     assert (target / "ideas" / "envs" / "assets" / "block_stack.xml").is_file()

@@ -1,1 +1,0 @@
-"""ideas: goal-conditioned deep RL in MuJoCo (SAC, HER, MPI workers, Hydra config, MLflow tracking)."""

@@ -1,1 +1,0 @@
-"""Multi-seed studies: declared configurations × environments × seeds, run through Hydra, reported from MLflow."""
