@@ -19,6 +19,7 @@ def test_blockstack_brings_its_settings_to_every_plugin(algorithm):
     assert (spec.run.n_epochs * spec.run.epoch_steps, spec.run.eval_episodes) == (200_000, 20)
     hp = spec.algorithm_hp
     assert (hp.gamma, hp.batch_size, hp.updates_per_step, hp.random_eps) == (0.98, 512, 0.5, 0.3)
+    assert hp.her_priority == "energy"
     assert hp.n_critics == (4 if algorithm == "variance_sac" else 2)  # the plugin's own settings stay its own
 
 

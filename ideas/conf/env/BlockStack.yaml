@@ -18,3 +18,4 @@ algorithm:
   batch_size: 512
   updates_per_step: 0.5     # 256 samples per env step; ~110 env steps/s on one bf16 core
   random_eps: 0.3           # uniformly random rollout actions, as baselines' HER explores
+  her_priority: energy      # replay the episodes in which the block moved more often (docs/tuning.md, run E)

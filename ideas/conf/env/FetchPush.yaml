@@ -12,3 +12,4 @@ algorithm:
   batch_size: 512
   updates_per_step: 0.5
   random_eps: 0.3
+  her_priority: energy
