@@ -114,6 +114,7 @@ class HerReplayBuffer:
         self.priority = priority
         self.dt = dt
         self.energy = np.zeros((self.max_episodes, goal_dim // 3), np.float64)
+        self._cumulative: np.ndarray | None = None  # cumulative replay weights, rebuilt after a store
         self.n_episodes = 0
         self._next = 0
 
@@ -142,6 +143,7 @@ class HerReplayBuffer:
         self.n_episodes, self._next = n, int(state["next"])
         if self.priority == "energy":
             self.energy[:n] = [trajectory_energy(a, self.dt) for a in self.achieved_goals[:n]]
+            self._cumulative = None
 
     def store(self, episode: Episode) -> None:
         """Write one episode, overwriting the oldest when full."""
@@ -152,6 +154,7 @@ class HerReplayBuffer:
         self.actions[i] = episode.actions
         if self.priority == "energy":
             self.energy[i] = trajectory_energy(episode.achieved_goals, self.dt)
+            self._cumulative = None
         self._next = (i + 1) % self.max_episodes
         self.n_episodes = min(self.n_episodes + 1, self.max_episodes)
 
@@ -159,10 +162,12 @@ class HerReplayBuffer:
         """(B,) episode indices: uniform, or in proportion to :func:`episode_priorities` (uniform while no
         point has moved)."""
         n = self.n_episodes
-        if self.priority != "energy" or not self.energy[:n].any():
+        if self.priority == "energy" and self._cumulative is None:  # once per stored episode, not per update
+            self._cumulative = np.cumsum(episode_priorities(self.energy[:n]))
+        if self.priority != "energy" or self._cumulative[-1] == 0.0:
             return self.rng.integers(0, n, batch_size)
-        cumulative = np.cumsum(episode_priorities(self.energy[:n]))
-        return np.searchsorted(cumulative, self.rng.random(batch_size) * cumulative[-1], side="right")
+        total = self._cumulative[-1]
+        return np.searchsorted(self._cumulative, self.rng.random(batch_size) * total, side="right")
 
     def sample(self, batch_size: int) -> Transitions:
         """Sample transitions uniformly; with probability k/(k+1) the goal becomes an achieved goal of the
