@@ -15,7 +15,6 @@ Writes ``benchmarks/results/sb3_matched.md``.
 from __future__ import annotations
 
 import argparse
-import statistics
 import sys
 from pathlib import Path
 
@@ -25,7 +24,7 @@ import torch
 from ideas.envs.registry import entry
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from suite import ROOT, ideas_time_to_threshold, sb3_model, sb3_time_to_threshold
+from suite import ROOT, ideas_time_to_threshold, sb3_model, sb3_time_to_threshold, time_to_threshold_rows
 
 N_CRITICS = 4
 OURS = (f"algorithm.n_critics={N_CRITICS}",)
@@ -53,16 +52,11 @@ def main() -> None:
         "| seed | ideas | env steps | SB3 matched | env steps |",
         "|---|---|---|---|---|",
     ]
-    ours, theirs = [], []
-    for seed in args.seeds:
-        t_ideas, s_ideas = ideas_time_to_threshold(seed, 10_000, OURS)
-        t_sb3, s_sb3 = sb3_time_to_threshold(seed, 10_000, matched_sb3(seed))
-        ours.append(t_ideas)
-        theirs.append(t_sb3)
-        lines.append(f"| {seed} | {t_ideas:.1f} s | {s_ideas} | {t_sb3:.1f} s | {s_sb3} |")
-        print(lines[-1], flush=True)
-    m_ours, m_theirs = statistics.median(ours), statistics.median(theirs)
-    lines += [f"| median | {m_ours:.1f} s | | {m_theirs:.1f} s | |", "", f"Ratio ideas / SB3: {m_ours / m_theirs:.2f}×"]
+    lines += time_to_threshold_rows(
+        tuple(args.seeds),
+        lambda seed: ideas_time_to_threshold(seed, 10_000, OURS),
+        lambda seed: sb3_time_to_threshold(seed, 10_000, matched_sb3(seed)),
+    )
     text = "\n".join(lines)
     print(text)
     out = ROOT / "benchmarks" / "results" / "sb3_matched.md"

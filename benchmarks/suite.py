@@ -141,6 +141,25 @@ def sb3_time_to_threshold(seed: int, max_steps: int, model: Any = None) -> tuple
     return float("inf"), steps
 
 
+def time_to_threshold_rows(
+    seeds: tuple[int, ...],
+    ours: Callable[[int], tuple[float, int]],
+    theirs: Callable[[int], tuple[float, int]],
+) -> list[str]:
+    """Per-seed table rows of (seconds, env steps) to 0.9 for both sides, their medians and the ratio."""
+    lines, times = [], {"ours": [], "theirs": []}
+    for seed in seeds:
+        t_ours, s_ours = ours(seed)
+        t_theirs, s_theirs = theirs(seed)
+        times["ours"].append(t_ours)
+        times["theirs"].append(t_theirs)
+        lines.append(f"| {seed} | {t_ours:.1f} s | {s_ours} | {t_theirs:.1f} s | {s_theirs} |")
+        print(lines[-1], flush=True)
+    m_ours, m_theirs = statistics.median(times["ours"]), statistics.median(times["theirs"])
+    medians = f"| median | {m_ours:.1f} s | | {m_theirs:.1f} s | |"
+    return [*lines, medians, "", f"Ratio ideas / SB3: {m_ours / m_theirs:.2f}×"]
+
+
 def sb3_success(model, env: gym.Env) -> float:
     """Deterministic test success; observations pass through the model's VecNormalize statistics if it has one."""
     normalizer = model.get_vec_normalize_env()
@@ -221,16 +240,9 @@ def main() -> None:
     lines += ["Defaults against defaults: each library's own settings, which differ (see above); the"]
     lines += ["same measurement with SB3 set as close as it allows to this project is `benchmarks/sb3_matched.py`.", ""]
     lines += ["| seed | ideas (defaults) | env steps | SB3 | env steps |", "|---|---|---|---|---|"]
-    ours, theirs = [], []
-    for seed in seeds:
-        t_ideas, s_ideas = ideas_time_to_threshold(seed, 10_000)
-        t_sb3, s_sb3 = sb3_time_to_threshold(seed, 10_000)
-        ours.append(t_ideas)
-        theirs.append(t_sb3)
-        lines.append(f"| {seed} | {t_ideas:.1f} s | {s_ideas} | {t_sb3:.1f} s | {s_sb3} |")
-        print(lines[-1], flush=True)
-    m_ours, m_theirs = statistics.median(ours), statistics.median(theirs)
-    lines += [f"| median | {m_ours:.1f} s | | {m_theirs:.1f} s | |", "", f"Ratio ideas / SB3: {m_ours / m_theirs:.2f}×"]
+    lines += time_to_threshold_rows(
+        seeds, lambda seed: ideas_time_to_threshold(seed, 10_000), lambda seed: sb3_time_to_threshold(seed, 10_000)
+    )
 
     lines += ["", "## 3. Env steps per second (random actions) against the bare physics ceiling", ""]
     lines += ["| env | through the factory | mj_step × substeps | fraction of ceiling |", "|---|---|---|---|"]
