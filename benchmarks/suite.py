@@ -111,7 +111,7 @@ def ideas_time_to_threshold(seed: int, max_steps: int, overrides: tuple[str, ...
     agent = build_agent(spec_from_overrides([f"seed={seed}", f"eval_episodes={EVAL_EPISODES}", *overrides]))
     trained = 0.0
     updates = max(1, round(agent.hp.updates_per_step * agent.horizon))
-    while agent.env_steps < max_steps:
+    while agent.loop.env_steps < max_steps:
         start = time.perf_counter()
         for _ in range(CHECK_EVERY // agent.horizon):
             agent._store(agent.collect_episode())
@@ -120,8 +120,8 @@ def ideas_time_to_threshold(seed: int, max_steps: int, overrides: tuple[str, ...
                     agent.train(agent.sample_batch())
         trained += time.perf_counter() - start
         if agent.evaluate()["test/success_rate"] >= THRESHOLD:
-            return trained, agent.env_steps
-    return float("inf"), agent.env_steps
+            return trained, agent.loop.env_steps
+    return float("inf"), agent.loop.env_steps
 
 
 def sb3_time_to_threshold(seed: int, max_steps: int, model: Any = None) -> tuple[float, int]:

@@ -29,7 +29,7 @@ from pathlib import Path
 import torch
 from torch import nn
 
-from ideas.checkpoint import FILENAME, load_training
+from ideas.checkpoint import FILENAME, TrainingCheckpoint
 from ideas.config import load_spec
 from ideas.framework import Framework
 from ideas.runner import build_agent
@@ -38,16 +38,16 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def trained_agent(checkpoint: Path) -> Framework:
-    state = load_training(checkpoint)
-    agent = build_agent(load_spec(state["config"]))
-    agent.load_training_state(state["training"])
+    state = TrainingCheckpoint.load(checkpoint)
+    agent = build_agent(load_spec(state.config))
+    agent.load_training_state(state.training)
     return agent
 
 
 def fresh_agent(like: Framework, checkpoint: Path) -> Framework:
-    state = load_training(checkpoint)
-    agent = build_agent(load_spec(state["config"]))
-    agent.buffer.load_state_dict(state["training"]["buffer"])
+    state = TrainingCheckpoint.load(checkpoint)
+    agent = build_agent(load_spec(state.config))
+    agent.buffer.load_state_dict(state.training["buffer"])
     agent.obs_norm, agent.goal_norm = like.obs_norm, like.goal_norm
     return agent
 
@@ -172,7 +172,7 @@ def main() -> None:
     lines = [
         "## Update speed on a trained state (`python benchmarks/update_speed.py <run>`)",
         "",
-        f"Checkpoint: {trained.run.n_epochs} epochs planned, {trained.env_steps:,} env steps trained; "
+        f"Checkpoint: {trained.run.n_epochs} epochs planned, {trained.loop.env_steps:,} env steps trained; "
         f"{getattr(hp, 'n_critics', '?')} critics, hidden {list(hp.hidden)}, batch {hp.batch_size}, "
         f"{'bf16 autocast' if trained.bf16 else 'fp32'}; one thread; "
         f"medians of {args.repetitions} × {args.count} updates.",

@@ -1,13 +1,15 @@
-"""Checkpoint files: written atomically, read without executing code.
+"""Checkpoint files: written atomically, read without executing code; the training checkpoint's layout.
 
 Files are ``torch.save`` archives of tensors, numbers, strings and containers only (numpy arrays are stored as
-tensors), so :func:`load` can use ``torch.load(weights_only=True)``: opening one never runs code.
+tensors), so :func:`load` can use ``torch.load(weights_only=True)``: opening one never runs code. The keys of a
+run's ``checkpoint.pt`` are the fields of :class:`TrainingCheckpoint`, defined here and nowhere else.
 """
 
 from __future__ import annotations
 
 import io
 import os
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
@@ -53,9 +55,41 @@ def save_atomic(state: dict[str, Any], path: Path) -> Path:
     return path
 
 
-def save_training(state: dict[str, Any], path: Path) -> Path:
-    """Save a full training checkpoint (marked with the format tag that :func:`load_training` checks)."""
-    return save_atomic({"format": FORMAT, **state}, path)
+@dataclass(frozen=True)
+class TrainingCheckpoint:
+    """A run's ``checkpoint.pt``: everything needed to continue it exactly.
+
+    Attributes:
+        training: the plugin's training state (``Framework.training_state``: parts, RNGs, loop, buffer).
+        config: the run's resolved config, which a resumed run continues with.
+        mlflow_run_id: the MLflow run the resumed run keeps logging to (``None`` without tracking).
+        run_dir: the run directory (absolute), where a resumed run keeps writing.
+        world_size: the number of MPI workers, which a resumed run must match.
+    """
+
+    training: dict[str, Any]
+    config: dict[str, Any]
+    mlflow_run_id: str | None
+    run_dir: str
+    world_size: int
+
+    def save(self, path: Path) -> Path:
+        """Write this checkpoint atomically to ``path``, marked with the format tag :meth:`load` checks."""
+        # Not dataclasses.asdict: that would deep-copy the replay buffer.
+        return save_atomic({"format": FORMAT, **{f.name: getattr(self, f.name) for f in fields(self)}}, path)
+
+    @classmethod
+    def load(cls, path: Path) -> TrainingCheckpoint:
+        """Read a training checkpoint.
+
+        Raises:
+            ConfigError: the file is missing, truncated, not a torch archive, or not an ideas checkpoint.
+        """
+        state = _load_tagged(path)
+        missing = [f.name for f in fields(cls) if f.name not in state]
+        if missing:
+            raise ConfigError(f"resume: {path} lacks {', '.join(missing)}; it was written by another version")
+        return cls(**{f.name: state[f.name] for f in fields(cls)})
 
 
 def load(path: Path) -> dict[str, Any]:
@@ -63,12 +97,7 @@ def load(path: Path) -> dict[str, Any]:
     return torch.load(path, map_location="cpu", weights_only=True)
 
 
-def load_training(path: Path) -> dict[str, Any]:
-    """Read a training checkpoint.
-
-    Raises:
-        ConfigError: the file is missing, truncated, not a torch archive, or not an ideas checkpoint.
-    """
+def _load_tagged(path: Path) -> dict[str, Any]:
     if not path.is_file():
         raise ConfigError(f"resume: no checkpoint at {path}; pass a run directory that holds {FILENAME} or its run id")
     try:

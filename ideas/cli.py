@@ -17,6 +17,7 @@ from ideas.exit_codes import EXIT_BAD_INPUT
 from ideas.hyperparameters import ConfigError
 
 if TYPE_CHECKING:
+    from ideas.checkpoint import TrainingCheckpoint
     from ideas.config import RunSpec
 
 
@@ -27,7 +28,7 @@ class ValidatedRun:
     spec: RunSpec
     config: dict[str, Any]
     output_dir: Path
-    resumed: dict[str, Any] | None
+    resumed: TrainingCheckpoint | None
 
 
 def validate(config: dict[str, Any], overrides: list[str], output_dir: Path) -> ValidatedRun:
@@ -49,7 +50,7 @@ def validate(config: dict[str, Any], overrides: list[str], output_dir: Path) -> 
         from ideas.resume import prepare
 
         config, resumed = prepare(config, overrides)
-        output_dir = Path(resumed["run_dir"])
+        output_dir = Path(resumed.run_dir)
     spec = load_spec(config)
     check_writable(output_dir)
     check_tracking(spec.run.mlflow.tracking_uri, spec.run.mlflow.experiment)

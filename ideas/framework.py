@@ -23,10 +23,9 @@ from torch import nn
 from ideas import mpi
 from ideas.her import Episode, HerReplayBuffer
 from ideas.hyperparameters import hyper
+from ideas.loop import LoopObserver, LoopState
 from ideas.normalizer import RunningNormalizer
-from ideas.progress import Progress
 from ideas.settings import RunSettings
-from ideas.tracking import Tracker
 
 RANK_SEED_OFFSET = 1_000
 EVAL_SEED_OFFSET = 100_000
@@ -135,13 +134,7 @@ class Framework(abc.ABC):
             priority=hp.her_priority,
             dt=float(getattr(self.env.unwrapped, "dt", 1.0)),
         )
-        self.env_steps = 0
-        self.epoch = 0
-        self.episode_in_epoch = 0
-        self.sums: dict[str, torch.Tensor] = {}
-        self.epoch_seconds = 0.0
-        self.history: list[dict[str, float]] = []
-        self.streak = 0
+        self.loop = LoopState()
         self.stop_requested = False
 
     # ----------------------------------------------------------------- plugin interface
@@ -158,7 +151,7 @@ class Framework(abc.ABC):
         """Every module holding trained state (networks, target networks, temperature), by name."""
 
     def policy_state(self) -> dict[str, torch.Tensor]:
-        """What a deployed policy needs; saved as the final checkpoint artifact."""
+        """The plugin's weights a deployed policy needs (the framework adds the normalisers)."""
         return {}
 
     # ----------------------------------------------------------------- services for plugins
@@ -171,64 +164,67 @@ class Framework(abc.ABC):
         optimizer.step()
 
     # ----------------------------------------------------------------- the loop
-    def learn(
-        self, tracker: Tracker, progress: Progress, on_checkpoint: Callable[[], None] | None = None
-    ) -> list[dict[str, float]]:
+    def learn(self, observer: LoopObserver | None = None) -> list[dict[str, float]]:
         """Train until ``run.n_epochs`` epochs (or early stopping); returns the per-epoch metrics.
 
-        Resumes from the loop position of :meth:`load_training_state`, if one was loaded. ``on_checkpoint``
-        is called after every epoch, before its metrics are logged, and when a stop was requested
-        (:attr:`stop_requested`, checked between episodes), after which :class:`KeyboardInterrupt` is raised.
+        Continues from :attr:`loop` (as :meth:`load_training_state` left it, if a checkpoint was loaded) and
+        reports every event to ``observer``. A stop requested through :attr:`stop_requested` (checked between
+        episodes, on all workers together) calls ``observer.stopping`` and raises :class:`KeyboardInterrupt`.
         """
-        save = on_checkpoint or (lambda: None)
+        observer = observer or LoopObserver()
+        loop = self.loop
         mpi.broadcast_tensors(self._all_tensors())
         episodes_per_epoch = self.run.epoch_steps // self.horizon
         updates_per_episode = max(1, round(self.hp.updates_per_step * self.horizon))
-        progress.advance(self.env_steps)
-        while self.epoch < self.run.n_epochs and not self._stopped_early():
+        observer.started(loop)
+        while loop.epoch < self.run.n_epochs and not self._stopped_early():
             start = time.perf_counter()
-            while self.episode_in_epoch < episodes_per_epoch:
+            while loop.episode_in_epoch < episodes_per_epoch:
                 if self._stop_now():
-                    self.epoch_seconds += time.perf_counter() - start
-                    save()
+                    loop.epoch_seconds += time.perf_counter() - start
+                    observer.stopping(loop)
                     raise KeyboardInterrupt
                 self._store(self.collect_episode())
                 for _ in range(updates_per_episode):
-                    with torch.autocast(self.device.type, dtype=torch.bfloat16, enabled=self.bf16):
-                        metrics = self.train(self.sample_batch())
-                    for key, value in metrics.items():
-                        self.sums[key] = self.sums.get(key, 0.0) + value.detach().float()
-                self.episode_in_epoch += 1
-                progress.advance(self.horizon * self.world_size)
-            self.epoch_seconds += time.perf_counter() - start
+                    self._update()
+                loop.episode_in_epoch += 1
+                observer.episode_done(loop, self.horizon * self.world_size)
+            loop.epoch_seconds += time.perf_counter() - start
             metrics = self._finish_epoch(episodes_per_epoch * updates_per_episode, episodes_per_epoch)
-            save()
-            tracker.log_metrics(metrics, step=self.env_steps)
-            progress.epoch_done(self.epoch, self.env_steps, metrics["test/success_rate"], metrics["time/steps_per_s"])
-        return self.history
+            observer.epoch_done(loop, metrics)
+        return loop.history
+
+    def _update(self) -> None:
+        """One plugin update on a fresh batch; its metrics are summed into the epoch's."""
+        with torch.autocast(self.device.type, dtype=torch.bfloat16, enabled=self.bf16):
+            metrics = self.train(self.sample_batch())
+        sums = self.loop.sums
+        for key, value in metrics.items():
+            sums[key] = sums.get(key, 0.0) + value.detach().float()
 
     def _finish_epoch(self, n_updates: int, n_episodes: int) -> dict[str, float]:
         """Average the epoch's train metrics, evaluate, check for divergence, reset the epoch counters."""
-        self.epoch += 1
-        metrics = {f"train/{k}": float(v) / n_updates for k, v in self.sums.items()}
+        loop = self.loop
+        loop.epoch += 1
+        metrics = {f"train/{k}": float(v) / n_updates for k, v in loop.sums.items()}
         bad = [k for k, v in metrics.items() if not math.isfinite(v)]
         if bad or not self._parameters_finite():
             what = ", ".join(bad) if bad else "a network parameter"
-            raise TrainingDiverged(f"training diverged in epoch {self.epoch}: {what} is not finite")
+            raise TrainingDiverged(f"training diverged in epoch {loop.epoch}: {what} is not finite")
         start = time.perf_counter()
         metrics |= self.evaluate()
         metrics["time/eval_seconds"] = time.perf_counter() - start
-        metrics["time/env_steps"] = float(self.env_steps)
+        metrics["time/env_steps"] = float(loop.env_steps)
         # Training throughput: env steps of all workers per second of rollouts and updates (evaluation excluded).
-        metrics["time/steps_per_s"] = n_episodes * self.horizon * self.world_size / self.epoch_seconds
-        metrics["time/epoch"] = float(self.epoch)
-        self.history.append(metrics)
-        self.streak = self.streak + 1 if self._reached_goal(metrics) else 0
-        self.episode_in_epoch, self.sums, self.epoch_seconds = 0, {}, 0.0
+        metrics["time/steps_per_s"] = n_episodes * self.horizon * self.world_size / loop.epoch_seconds
+        metrics["time/epoch"] = float(loop.epoch)
+        loop.history.append(metrics)
+        loop.streak = loop.streak + 1 if self._reached_goal(metrics) else 0
+        loop.start_epoch()
         return metrics
 
     def _stopped_early(self) -> bool:
-        return self.streak >= self.run.early_stop.patience
+        return self.loop.streak >= self.run.early_stop.patience
 
     def _stop_now(self) -> bool:
         """Whether any worker was asked to stop (decided together, so all ranks stop at the same episode)."""
@@ -257,7 +253,7 @@ class Framework(abc.ABC):
             achieved.append(obs["achieved_goal"])
             if terminated:
                 raise RuntimeError("goal-conditioned envs must run to their time limit; this one terminated early")
-        self.env_steps += self.horizon * self.world_size
+        self.loop.env_steps += self.horizon * self.world_size
         return Episode(
             observations=np.asarray(observations, np.float32),
             achieved_goals=np.asarray(achieved, np.float32),
@@ -311,6 +307,24 @@ class Framework(abc.ABC):
             return self.rng.uniform(-1.0, 1.0, self.act_dim).astype(np.float32)
         return self.policy_action(obs, deterministic=False)
 
+    def test_action(self, obs: dict[str, np.ndarray]) -> np.ndarray:
+        """The deterministic policy's action in the env's action box, as in the test episodes."""
+        return self.to_env_action(self.policy_action(obs, deterministic=True))
+
+    @property
+    def test_seed(self) -> int:
+        """The reset seed of this worker's first test episode."""
+        return self.run.seed + RANK_SEED_OFFSET * self.rank + EVAL_SEED_OFFSET
+
+    def deployment_state(self) -> dict[str, dict[str, torch.Tensor]]:
+        """What a deployed policy needs: :meth:`policy_state` and the observation and goal normalisers."""
+        norms = {
+            f"{name}.{key}": torch.as_tensor(value)
+            for name, norm in (("obs_norm", self.obs_norm), ("goal_norm", self.goal_norm))
+            for key, value in norm.state_dict().items()
+        }
+        return {"policy": self.policy_state(), "normalizers": norms}
+
     def to_env_action(self, action: np.ndarray) -> np.ndarray:
         """Map a policy action in [-1, 1] to the env's action box."""
         space = self.env.action_space
@@ -323,7 +337,7 @@ class Framework(abc.ABC):
         return {
             name: value
             for name, value in vars(self).items()
-            if name != "buffer" and hasattr(value, "state_dict") and hasattr(value, "load_state_dict")
+            if name not in ("buffer", "loop") and hasattr(value, "state_dict") and hasattr(value, "load_state_dict")
         }
 
     def training_state(self, include_buffer: bool) -> dict[str, Any]:
@@ -338,15 +352,7 @@ class Framework(abc.ABC):
                 "env_seed": self._env_seed,
                 "eval_seed": self._eval_seed,
             },
-            "loop": {
-                "epoch": self.epoch,
-                "episode_in_epoch": self.episode_in_epoch,
-                "env_steps": self.env_steps,
-                "sums": dict(self.sums),
-                "epoch_seconds": self.epoch_seconds,
-                "history": list(self.history),
-                "streak": self.streak,
-            },
+            "loop": self.loop.state_dict(),
         }
         if include_buffer:
             state["buffer"] = self.buffer.state_dict()
@@ -357,10 +363,7 @@ class Framework(abc.ABC):
         position (other MPI ranks: their own buffers and random streams start afresh)."""
         for name, part in self.stateful_parts().items():
             part.load_state_dict(state["parts"][name])
-        loop = state["loop"]
-        self.epoch, self.episode_in_epoch, self.env_steps = loop["epoch"], loop["episode_in_epoch"], loop["env_steps"]
-        self.sums, self.epoch_seconds = dict(loop["sums"]), loop["epoch_seconds"]
-        self.history, self.streak = list(loop["history"]), loop["streak"]
+        self.loop = LoopState.from_state_dict(state["loop"])
         if not worker_state:
             return
         rng = state["rng"]

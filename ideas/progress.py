@@ -19,6 +19,11 @@ class Progress:
         self.bar = tqdm(total=total_steps, unit="step", dynamic_ncols=True, disable=not enabled)
         self.bar.set_description(f"epoch 1/{n_epochs}")
 
+    def resume_at(self, epoch: int, env_steps: int) -> None:
+        """Start the bar where a resumed run continues: ``epoch`` epochs and ``env_steps`` steps done."""
+        self.bar.set_description(f"epoch {min(epoch + 1, self.n_epochs)}/{self.n_epochs}")
+        self.bar.update(env_steps)
+
     def advance(self, steps: int) -> None:
         """Count ``steps`` more env steps."""
         self.bar.update(steps)

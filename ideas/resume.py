@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from ideas import mpi
-from ideas.checkpoint import FILENAME, load_training
+from ideas.checkpoint import FILENAME, TrainingCheckpoint
 from ideas.hyperparameters import ConfigError
 
 # Overrides a resumed run may change: how long it runs and where things are, not what it learns.
@@ -17,7 +17,7 @@ CHANGEABLE = ("resume", "n_epochs", "checkpoint.buffer", "torch_threads", "video
 GROUPS = ("algorithm", "env")
 
 
-def prepare(container: dict[str, Any], overrides: list[str]) -> tuple[dict[str, Any], dict[str, Any]]:
+def prepare(container: dict[str, Any], overrides: list[str]) -> tuple[dict[str, Any], TrainingCheckpoint]:
     """The config to continue with (the run's own, plus the changeable overrides) and the checkpoint.
 
     Args:
@@ -29,20 +29,20 @@ def prepare(container: dict[str, Any], overrides: list[str]) -> tuple[dict[str, 
     """
     target = str(container["resume"])
     checkpoint = locate(target, container["mlflow"]["tracking_uri"])
-    state = load_training(checkpoint)
-    if not Path(target).exists() and state.get("mlflow_run_id") != target:
+    state = TrainingCheckpoint.load(checkpoint)
+    if not Path(target).exists() and state.mlflow_run_id != target:
         raise ConfigError(
             f"resume={target}: the checkpoint in {checkpoint.parent} belongs to MLflow run "
-            f"{state.get('mlflow_run_id')}, not to this one (two runs shared a directory); "
+            f"{state.mlflow_run_id}, not to this one (two runs shared a directory); "
             "resume by the run directory instead"
         )
-    workers = state.get("world_size", 1)
+    workers = state.world_size
     if workers != mpi.world_size():
         raise ConfigError(
             f"resume={target}: the run trained with {workers} MPI worker(s), this job has {mpi.world_size()}; "
             f"continue it with the same count (mpirun -np {workers} …)"
         )
-    saved = state["config"]
+    saved = state.config
     merged = copy.deepcopy(saved)
     for override in overrides:
         key = override.split("=", 1)[0].lstrip("+~")

@@ -10,7 +10,7 @@ import shlex
 import signal
 import subprocess
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from functools import partial
 from pathlib import Path
@@ -20,12 +20,13 @@ import torch
 import yaml
 
 from ideas import mpi
-from ideas.checkpoint import FILENAME, CheckpointWriteError, save_atomic, save_training
+from ideas.checkpoint import FILENAME, CheckpointWriteError, TrainingCheckpoint, save_atomic
 from ideas.config import RunSpec
 from ideas.envs.registry import make_env
 from ideas.exit_codes import EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERRUPTED, EXIT_WRITE_FAILED
-from ideas.framework import EVAL_SEED_OFFSET, Framework, TrainingDiverged
+from ideas.framework import Framework, TrainingDiverged
 from ideas.learning_curve import plot_success
+from ideas.loop import LoopObserver, LoopState
 from ideas.progress import Progress
 from ideas.rendering import record_episode
 from ideas.tracking import MlflowTracker, NullTracker, Tracker, mark_run_failed
@@ -42,7 +43,42 @@ def build_agent(spec: RunSpec) -> Framework:
     return spec.algorithm(make, spec.algorithm_hp, spec.run)
 
 
-def execute(spec: RunSpec, config: dict[str, Any], output_dir: Path, resumed: dict[str, Any] | None = None) -> int:
+class RunObserver(LoopObserver):
+    """What a tracked run does at the loop's events: after every epoch the checkpoint, then the epoch's
+    metrics in MLflow, then the progress bar (so a logged epoch is always in the checkpoint); the checkpoint
+    again when a stop is requested. Only rank 0 writes checkpoints."""
+
+    def __init__(self, tracker: Tracker, progress: Progress, checkpoint: Callable[[], TrainingCheckpoint], path: Path):
+        self.tracker = tracker
+        self.progress = progress
+        self.checkpoint = checkpoint
+        self.path = path
+
+    def started(self, loop: LoopState) -> None:
+        """Show where a resumed run continues."""
+        self.progress.resume_at(loop.epoch, loop.env_steps)
+
+    def episode_done(self, loop: LoopState, env_steps: int) -> None:
+        """Advance the bar."""
+        self.progress.advance(env_steps)
+
+    def epoch_done(self, loop: LoopState, metrics: dict[str, float]) -> None:
+        """Checkpoint, log, show."""
+        self.save()
+        self.tracker.log_metrics(metrics, step=loop.env_steps)
+        self.progress.epoch_done(loop.epoch, loop.env_steps, metrics["test/success_rate"], metrics["time/steps_per_s"])
+
+    def stopping(self, loop: LoopState) -> None:
+        """Checkpoint before the run stops."""
+        self.save()
+
+    def save(self) -> None:
+        """Write the checkpoint (rank 0)."""
+        if mpi.is_root():
+            self.checkpoint().save(self.path)
+
+
+def execute(spec: RunSpec, config: dict[str, Any], output_dir: Path, resumed: TrainingCheckpoint | None = None) -> int:
     """Train ``spec`` to the end; returns the process exit code.
 
     Rank 0 owns the MLflow run and writes ``checkpoint.pt`` into ``output_dir`` after every epoch and on
@@ -52,7 +88,7 @@ def execute(spec: RunSpec, config: dict[str, Any], output_dir: Path, resumed: di
     agent = build_agent(spec)
     if resumed is not None:
         try:
-            agent.load_training_state(resumed["training"], worker_state=mpi.is_root())
+            agent.load_training_state(resumed.training, worker_state=mpi.is_root())
         except (RuntimeError, KeyError, ValueError) as exc:
             reason = str(exc).strip().splitlines()[0][:200] if str(exc).strip() else type(exc).__name__
             if mpi.is_root():
@@ -73,28 +109,21 @@ def execute(spec: RunSpec, config: dict[str, Any], output_dir: Path, resumed: di
                 spec.run.mlflow.experiment,
                 spec.params(agent.world_size),
                 run_tags() | {"ideas.run_dir": str(output_dir.resolve())},
-                resume_run_id=resumed["mlflow_run_id"] if resumed else None,
+                resume_run_id=resumed.mlflow_run_id if resumed else None,
             )
             if resumed is not None:
-                log_missing_epochs(tracker, agent.history)
+                log_missing_epochs(tracker, agent.loop.history)
         run_id = mpi.broadcast(tracker.run_id)
 
-        def save_checkpoint() -> None:
-            if mpi.is_root():
-                state = {
-                    "training": agent.training_state(include_buffer=spec.run.checkpoint.buffer),
-                    "config": config,
-                    "mlflow_run_id": run_id,
-                    "run_dir": str(output_dir.resolve()),
-                    "world_size": agent.world_size,
-                }
-                save_training(state, checkpoint_path)
+        def checkpoint() -> TrainingCheckpoint:
+            training = agent.training_state(include_buffer=spec.run.checkpoint.buffer)
+            return TrainingCheckpoint(training, config, run_id, str(output_dir.resolve()), agent.world_size)
 
         total = spec.run.n_epochs * spec.run.epoch_steps * agent.world_size
         progress = Progress(total, spec.run.n_epochs, enabled=mpi.is_root())
         with stop_on_signals(agent):
             try:
-                history = agent.learn(tracker, progress, on_checkpoint=save_checkpoint)
+                history = agent.learn(RunObserver(tracker, progress, checkpoint, checkpoint_path))
             finally:
                 progress.close()
         check_workers_in_sync(agent, tracker)
@@ -226,23 +255,13 @@ def write_artifacts(
 def record_video(agent: Framework, spec: RunSpec, path: Path) -> Path:
     """One deterministic test episode of the trained policy as a GIF."""
     env = make_env(spec.env_name, spec.env_params, render_mode="rgb_array")
-    seed = spec.run.seed + EVAL_SEED_OFFSET
-
-    def policy(obs: dict) -> Any:
-        return agent.to_env_action(agent.policy_action(obs, deterministic=True))
-
-    return record_episode(env, policy, path, seed)
+    return record_episode(env, agent.test_action, path, agent.test_seed)
 
 
 def policy_checkpoint(agent: Framework, spec: RunSpec) -> dict[str, Any]:
-    """What a deployed policy needs: the plugin's policy weights and the normalisers."""
-    norms = {
-        f"{name}.{key}": torch.as_tensor(value)
-        for name, norm in (("obs_norm", agent.obs_norm), ("goal_norm", agent.goal_norm))
-        for key, value in norm.state_dict().items()
-    }
+    """What a deployed policy needs (the plugin's policy weights and the normalisers) and the run's params."""
     params = {k: str(v) for k, v in spec.params(agent.world_size).items()}
-    return {"policy": agent.policy_state(), "normalizers": norms, "params": params}
+    return agent.deployment_state() | {"params": params}
 
 
 def run_tags() -> dict[str, str]:

@@ -11,9 +11,7 @@ import pytest
 
 from ideas.config import RunSpec, spec_from_overrides
 from ideas.framework import Framework
-from ideas.progress import Progress
 from ideas.runner import build_agent
-from ideas.tracking import NullTracker
 
 ROOT = Path(__file__).resolve().parent.parent
 TRAIN = ROOT / "experiment" / "train.py"
@@ -36,11 +34,6 @@ def compose_spec(*overrides: str) -> RunSpec:
 def make_agent(*overrides: str) -> Framework:
     """A plugin instance for the composed config."""
     return build_agent(compose_spec(*overrides))
-
-
-def learn_quietly(agent: Framework) -> list[dict[str, float]]:
-    """Run ``agent.learn`` without tracking or a progress bar."""
-    return agent.learn(NullTracker(), Progress(0, agent.run.n_epochs, enabled=False))
 
 
 def run_train(tmp_path: Path, *args: str, timeout: float = 300, cwd: Path | None = None) -> subprocess.CompletedProcess:

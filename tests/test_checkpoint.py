@@ -11,7 +11,7 @@ import pytest
 import torch
 from mlflow.tracking import MlflowClient
 
-from ideas.checkpoint import CheckpointWriteError, load_training, save_training
+from ideas.checkpoint import CheckpointWriteError, TrainingCheckpoint
 from ideas.hyperparameters import ConfigError
 from ideas.runner import interrupted_message
 from tests.conftest import ROOT, TRAIN, experiment_id, run_train, tracking_uri
@@ -37,26 +37,35 @@ def only_run(tmp_path):
     return run
 
 
+def at_epoch(epoch, **training):
+    """A checkpoint whose training state holds ``epoch`` (and ``training``)."""
+    return TrainingCheckpoint({"epoch": epoch, **training}, {"seed": 1}, None, "/runs/x", 1)
+
+
 def test_checkpoint_round_trip_and_bad_files(tmp_path):
     path = tmp_path / "checkpoint.pt"
-    save_training({"training": {"w": torch.ones(3)}, "n": 2**70}, path)
-    state = load_training(path)
-    assert state["n"] == 2**70 and torch.equal(state["training"]["w"], torch.ones(3))
+    at_epoch(1, w=torch.ones(3), n=2**70).save(path)
+    state = TrainingCheckpoint.load(path)
+    assert state.training["n"] == 2**70 and torch.equal(state.training["w"], torch.ones(3))
+    assert (state.config, state.mlflow_run_id, state.run_dir, state.world_size) == ({"seed": 1}, None, "/runs/x", 1)
     truncated = tmp_path / "truncated.pt"
     truncated.write_bytes(path.read_bytes()[:100])
     foreign = tmp_path / "foreign.pt"
     torch.save({"something": "else"}, foreign)
+    partial = tmp_path / "partial.pt"
+    torch.save({"format": "ideas-checkpoint-1", "training": {}}, partial)
     pickled_code = tmp_path / "code.pt"
     marker = tmp_path / "owned"
     pickled_code.write_bytes(b"cos\nsystem\n(S'touch " + str(marker).encode() + b"'\ntR.")
     for bad, words in (
         (truncated, "not a readable checkpoint"),
         (foreign, "not an ideas training checkpoint"),
+        (partial, "lacks config, mlflow_run_id, run_dir, world_size"),
         (pickled_code, "not a readable checkpoint"),
         (tmp_path / "missing.pt", "no checkpoint"),
     ):
         with pytest.raises(ConfigError) as info:
-            load_training(bad)
+            TrainingCheckpoint.load(bad)
         assert words in str(info.value) and "\n" not in str(info.value)
     assert not marker.exists()  # the payload never ran
     assert not list(tmp_path.glob("*.tmp"))
@@ -64,7 +73,7 @@ def test_checkpoint_round_trip_and_bad_files(tmp_path):
 
 def test_a_crash_while_writing_keeps_the_previous_checkpoint(tmp_path, monkeypatch):
     path = tmp_path / "checkpoint.pt"
-    save_training({"training": {"epoch": 1}}, path)
+    at_epoch(1).save(path)
 
     def crash(obj, f, *args, **kwargs):
         f.write(b"half a checkpoint")
@@ -72,8 +81,8 @@ def test_a_crash_while_writing_keeps_the_previous_checkpoint(tmp_path, monkeypat
 
     monkeypatch.setattr(torch, "save", crash)
     with pytest.raises(OSError):
-        save_training({"training": {"epoch": 2}}, path)
-    assert load_training(path)["training"]["epoch"] == 1
+        at_epoch(2).save(path)
+    assert TrainingCheckpoint.load(path).training["epoch"] == 1
     assert not list(tmp_path.glob("*.tmp"))
 
 
@@ -158,27 +167,26 @@ def test_nan_loss_stops_with_the_epoch_and_keeps_the_last_good_checkpoint(tmp_pa
     assert result.returncode != 0
     assert "training diverged in epoch 2: train/critic_loss is not finite" in result.stderr
     assert only_run(tmp_path).info.status == "FAILED"
-    assert load_training(tmp_path / "out" / "checkpoint.pt")["training"]["loop"]["epoch"] == 1
+    assert TrainingCheckpoint.load(tmp_path / "out" / "checkpoint.pt").training["loop"]["epoch"] == 1
 
 
 def test_a_full_disk_is_reported_as_such_and_keeps_the_previous_checkpoint(tmp_path, monkeypatch):
     path = tmp_path / "checkpoint.pt"
-    save_training({"training": {"epoch": 1}}, path)
+    at_epoch(1).save(path)
 
     def full_disk(fd):
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
 
     monkeypatch.setattr("ideas.checkpoint.os.fsync", full_disk)
     with pytest.raises(CheckpointWriteError, match=f"cannot write {path}: No space left on device"):
-        save_training({"training": {"epoch": 2}}, path)
-    assert load_training(path)["training"]["epoch"] == 1
+        at_epoch(2).save(path)
+    assert TrainingCheckpoint.load(path).training["epoch"] == 1
     assert not list(tmp_path.glob("*.tmp"))
 
 
 def rewrite_checkpoint(directory, change):
-    state = load_training(directory / "checkpoint.pt")
-    change(state)
-    save_training({k: v for k, v in state.items() if k != "format"}, directory / "checkpoint.pt")
+    state = TrainingCheckpoint.load(directory / "checkpoint.pt")
+    TrainingCheckpoint(**change(vars(state).copy())).save(directory / "checkpoint.pt")
 
 
 def test_resume_refuses_what_cannot_continue_the_run_in_one_line(tmp_path):
@@ -194,13 +202,13 @@ def test_resume_refuses_what_cannot_continue_the_run_in_one_line(tmp_path):
         errors = [line for line in result.stderr.splitlines() if line.startswith("error:")]
         assert result.returncode == 2 and len(errors) == 1 and errors[0].startswith(f"error: {expected}"), result.stderr
 
-    rewrite_checkpoint(out, lambda state: state.update(world_size=2))
+    rewrite_checkpoint(out, lambda state: state | {"world_size": 2})
     result = run_train(tmp_path, f"resume={out}", timeout=60)
     assert result.returncode == 2 and "the run trained with 2 MPI worker(s), this job has 1" in result.stderr
 
     def wrong_shapes(state):
-        state["world_size"] = 1
         state["training"]["parts"]["actor"]["head.weight"] = torch.zeros(3, 3)
+        return state | {"world_size": 1}
 
     rewrite_checkpoint(out, wrong_shapes)
     result = run_train(tmp_path, f"resume={out}", timeout=60)

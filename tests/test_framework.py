@@ -12,9 +12,9 @@ import pytest
 import torch
 from mlflow.tracking import MlflowClient
 
-from ideas.checkpoint import load_training
+from ideas.checkpoint import TrainingCheckpoint
 from ideas.framework import uses_bf16
-from tests.conftest import ROOT, TINY, TRAIN, experiment_id, learn_quietly, make_agent, tracking_uri
+from tests.conftest import ROOT, TINY, TRAIN, experiment_id, make_agent, tracking_uri
 
 
 def without_timing(history):
@@ -22,16 +22,16 @@ def without_timing(history):
 
 
 def test_same_seed_gives_identical_metrics_and_other_seeds_differ():
-    first = without_timing(learn_quietly(make_agent(*TINY, "seed=3")))
-    second = without_timing(learn_quietly(make_agent(*TINY, "seed=3")))
-    other = without_timing(learn_quietly(make_agent(*TINY, "seed=4")))
+    first = without_timing(make_agent(*TINY, "seed=3").learn())
+    second = without_timing(make_agent(*TINY, "seed=3").learn())
+    other = without_timing(make_agent(*TINY, "seed=4").learn())
     assert first == second
     assert first != other
 
 
 def test_early_stopping_ends_the_run_once_the_threshold_is_reached():
     agent = make_agent(*TINY, "n_epochs=5", "early_stop.success_rate=0.0", "early_stop.patience=2")
-    history = learn_quietly(agent)
+    history = agent.learn()
     assert len(history) == 2
 
 
@@ -63,7 +63,7 @@ def test_training_throughput_excludes_evaluation_time(monkeypatch):
         return evaluate()
 
     monkeypatch.setattr(agent, "evaluate", slow_evaluation)
-    (metrics,) = learn_quietly(agent)
+    (metrics,) = agent.learn()
     assert metrics["time/eval_seconds"] >= 1.0
     # 50 env steps train in well under a second; with the evaluation counted the rate would be below 50/s
     assert metrics["time/steps_per_s"] > metrics["time/env_steps"] / 1.0
@@ -93,7 +93,7 @@ def test_ctrl_c_ends_the_run_killed_with_exit_code_130(tmp_path):
     (run,) = MlflowClient(tracking_uri(tmp_path)).search_runs(experiment_ids=[experiment_id(tmp_path)])
     assert run.info.status == "KILLED"
     (checkpoint,) = tmp_path.glob("outputs/*/*/checkpoint.pt")
-    assert load_training(checkpoint)["training"]["loop"]["epoch"] >= 1
+    assert TrainingCheckpoint.load(checkpoint).training["loop"]["epoch"] >= 1
 
 
 NATIVE_BF16 = bool(torch.cpu._is_avx512_bf16_supported())
@@ -116,7 +116,7 @@ def test_bf16_updates_run_bf16_matmuls_with_fp32_heads_and_learn():
         actions, log_prob = agent.actor(batch.inputs)
     assert hidden.dtype == torch.bfloat16
     assert q.dtype == log_prob.dtype == actions.dtype == torch.float32
-    history = learn_quietly(agent)
+    history = agent.learn()
     assert all(np.isfinite(m["train/critic_loss"]) for m in history)
 
 

@@ -7,7 +7,7 @@ from mlflow.tracking import MlflowClient
 
 from ideas.runner import build_agent, write_artifacts
 from ideas.tracking import NullTracker
-from tests.conftest import TINY, compose_spec, experiment_id, learn_quietly, run_train, tracking_uri
+from tests.conftest import TINY, compose_spec, experiment_id, run_train, tracking_uri
 
 
 def test_video_records_a_gif_artifact(tmp_path, headless_gl):
@@ -54,7 +54,7 @@ class RecordingTracker(NullTracker):
 def test_a_failing_video_keeps_the_other_artifacts(tmp_path, monkeypatch, capsys):
     spec = compose_spec(*TINY, "n_epochs=1", "video=true")
     agent = build_agent(spec)
-    history = learn_quietly(agent)
+    history = agent.learn()
 
     def broken_recording(*args):
         raise RuntimeError("the GL context went away")

@@ -5,7 +5,7 @@ import math
 import pytest
 import torch
 
-from tests.conftest import learn_quietly, make_agent
+from tests.conftest import make_agent
 
 
 @pytest.fixture
@@ -76,7 +76,7 @@ def test_train_reduces_critic_loss_on_a_fixed_batch(sac):
 
 def test_short_run_logs_every_metric_once_per_epoch(tiny):
     agent = make_agent(*tiny)
-    history = learn_quietly(agent)
+    history = agent.learn()
     assert len(history) == 2
     for metrics in history:
         for key in ("test/success_rate", "test/mean_return", "train/critic_loss", "train/actor_loss", "train/alpha"):

@@ -6,7 +6,7 @@ import pytest
 import torch
 
 from ideas.algorithms.variance_sac import VarianceRange
-from tests.conftest import learn_quietly, make_agent
+from tests.conftest import make_agent
 
 REWARDS = torch.tensor([-1.0, 0.0, -1.0])
 NEXT_Q = torch.tensor([[-1.0, -2.0, 0.0], [-3.0, -2.0, 0.0], [-2.0, -2.0, 3.0]])  # (N=3, B=3)
@@ -107,8 +107,8 @@ def test_curiosity_spreads_over_its_range_during_a_real_run(tiny, target):
 
 def test_lambda_zero_reproduces_sac_metrics_exactly(tiny):
     shared = (*tiny, "algorithm.n_critics=4", "seed=7")
-    sac = learn_quietly(make_agent("algorithm=sac", *shared))
-    curious = learn_quietly(make_agent("algorithm=variance_sac", "algorithm.lam=0.0", "algorithm.target=eq10", *shared))
+    sac = make_agent("algorithm=sac", *shared).learn()
+    curious = make_agent("algorithm=variance_sac", "algorithm.lam=0.0", "algorithm.target=eq10", *shared).learn()
     for a, b in zip(sac, curious, strict=True):
         for key, value in a.items():
             if key not in ("time/steps_per_s", "time/eval_seconds"):

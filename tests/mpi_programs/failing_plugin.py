@@ -30,6 +30,6 @@ class NanInSecondEpoch(SAC):
 
     def train(self, batch: Batch) -> dict[str, torch.Tensor]:
         metrics = super().train(batch)
-        if self.epoch >= 1:
+        if self.loop.epoch >= 1:
             metrics["critic_loss"] = torch.tensor(float("nan"))
         return metrics
