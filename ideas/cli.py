@@ -14,6 +14,7 @@ from omegaconf.errors import OmegaConfBaseException
 
 from ideas import mpi
 from ideas.exit_codes import EXIT_BAD_INPUT
+from ideas.failures import first_line
 from ideas.hyperparameters import ConfigError
 
 if TYPE_CHECKING:
@@ -70,7 +71,7 @@ def run_job(cfg: DictConfig) -> int:
         run = validate(container, list(HydraConfig.get().overrides.task), hydra_dir)
         lock = claim_on_root(run.output_dir, resuming=run.resumed is not None)
     except (ConfigError, OmegaConfBaseException) as exc:
-        message = str(exc).splitlines()[0]
+        message = first_line(exc)
         label = sweep_job_label()
         if mpi.is_root():
             print(f"error: {label + ': ' if label else ''}{message}", file=sys.stderr)

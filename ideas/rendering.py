@@ -15,6 +15,8 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
+from ideas.failures import first_line
+
 BACKENDS = ("egl", "osmesa", "glfw")
 GLFW_HINT = "unset MUJOCO_GL (headless EGL is the default) or give it a display"
 INSTALL_HINT = "install the Debian package libegl1 (apt-get install libegl1) or run with video=false"
@@ -41,7 +43,7 @@ def gl_problem() -> str | None:
             context.make_current()
             context.free()
     except Exception as exc:  # any failure to load or initialise the GL library means no video
-        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        reason = first_line(exc)
         hint = GLFW_HINT if backend == "glfw" else INSTALL_HINT
         return f"video=true needs headless OpenGL (MUJOCO_GL={backend}: {reason}); {hint}"
     return None

@@ -24,6 +24,7 @@ from ideas.checkpoint import FILENAME, CheckpointWriteError, TrainingCheckpoint,
 from ideas.config import RunSpec
 from ideas.envs.registry import make_env
 from ideas.exit_codes import EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERRUPTED, EXIT_WRITE_FAILED
+from ideas.failures import first_line
 from ideas.framework import Framework, TrainingDiverged
 from ideas.learning_curve import plot_success
 from ideas.loop import LoopObserver, LoopState
@@ -90,7 +91,7 @@ def execute(spec: RunSpec, config: dict[str, Any], output_dir: Path, resumed: Tr
         try:
             agent.load_training_state(resumed.training, worker_state=mpi.is_root())
         except (RuntimeError, KeyError, ValueError) as exc:
-            reason = str(exc).strip().splitlines()[0][:200] if str(exc).strip() else type(exc).__name__
+            reason = first_line(exc, 200)
             if mpi.is_root():
                 print(
                     f"error: resume: the checkpoint in {output_dir} does not fit this plugin's networks ({reason}); "
@@ -186,8 +187,7 @@ def interrupted_message(checkpoint_path: Path, output_dir: Path) -> str:
 
 def failure_reason(exc: BaseException) -> str:
     """``ExceptionType: first line of its message``, at most 500 characters (an MLflow tag)."""
-    message = str(exc).splitlines()[0] if str(exc) else ""
-    return f"{type(exc).__name__}: {message}"[:500]
+    return f"{type(exc).__name__}: {first_line(exc)}"[:500]
 
 
 @contextmanager
@@ -247,9 +247,9 @@ def write_artifacts(
         try:
             tracker.log_artifact(record_video(agent, spec, output_dir / "test_episode.gif"))
         except Exception as exc:  # the video is optional: the trained run and its other artifacts stand
-            reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            reason = first_line(exc)
             print(f"warning: video=true: recording the test episode failed ({reason}); no GIF logged", file=sys.stderr)
-            tracker.set_tag("ideas.video_error", reason[:500])
+            tracker.set_tag("ideas.video_error", reason)
 
 
 def record_video(agent: Framework, spec: RunSpec, path: Path) -> Path:

@@ -15,6 +15,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Protocol
 
+from ideas.failures import first_line
 from ideas.writable import unwritable_ancestor
 
 
@@ -136,7 +137,7 @@ class MlflowTracker:
         try:
             call(*args, **kwargs)
         except Exception as exc:  # an unreachable or failing store: training goes on
-            reason = str(exc).splitlines()[0][:200] if str(exc) else type(exc).__name__
+            reason = first_line(exc, 200)
             print(
                 f"warning: tracking: could not record {what} ({reason}); training continues, "
                 f"{len(self._pending)} epoch(s) of metrics waiting",
