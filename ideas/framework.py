@@ -48,6 +48,7 @@ class FrameworkHyperparameters:
         "episode replay: uniform, or energy (episodes whose achieved goals gained energy, Zhao & Tresp 2018)",
         choices=("uniform", "energy"),
     )
+    n_step: int = hyper(1, "reward steps a replayed transition sums before it bootstraps (n-step returns)", low=1)
     updates_per_step: float = hyper(1.0, "gradient steps per env step (per worker)", low=0.0, low_open=True)
     norm_clip: float = hyper(5.0, "normalised observations and goals are clipped to ±norm_clip", low=0.0, low_open=True)
     random_eps: float = hyper(
@@ -61,14 +62,16 @@ class Batch(NamedTuple):
     Attributes:
         inputs: (B, obs_dim + goal_dim), normalised observation and goal at t.
         actions: (B, act_dim) in [-1, 1].
-        rewards: (B,) for the (possibly relabelled) goal.
-        next_inputs: (B, obs_dim + goal_dim) at t + 1, same goal.
+        rewards: (B,) for the (possibly relabelled) goal: r_t, or Σ_{i<m} γ^i·r_{t+i} with ``n_step`` = n > 1.
+        next_inputs: (B, obs_dim + goal_dim) at t + m (m = 1, or min(n, T - t)), same goal.
+        discounts: (B,) γ^m, the weight of the bootstrap from ``next_inputs``: γ for one-step returns.
     """
 
     inputs: torch.Tensor
     actions: torch.Tensor
     rewards: torch.Tensor
     next_inputs: torch.Tensor
+    discounts: torch.Tensor
 
 
 EnvFactory = Callable[[], gym.Env]
@@ -133,6 +136,8 @@ class Framework(abc.ABC):
             rng=self.rng,
             priority=hp.her_priority,
             dt=float(getattr(self.env.unwrapped, "dt", 1.0)),
+            n_step=hp.n_step,
+            gamma=hp.gamma,
         )
         self.loop = LoopState()
         self.stop_requested = False
@@ -286,7 +291,8 @@ class Framework(abc.ABC):
         goals = self.goal_norm(t.goals)
         inputs = np.concatenate([self.obs_norm(t.observations), goals], axis=1)
         next_inputs = np.concatenate([self.obs_norm(t.next_observations), goals], axis=1)
-        return Batch(*(torch.from_numpy(a).to(self.device) for a in (inputs, t.actions, t.rewards, next_inputs)))
+        arrays = (inputs, t.actions, t.rewards, next_inputs, t.discounts)
+        return Batch(*(torch.from_numpy(a).to(self.device) for a in arrays))
 
     # ----------------------------------------------------------------- helpers
     def _store(self, episode: Episode) -> None:

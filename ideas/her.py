@@ -65,7 +65,8 @@ class Transitions:
     next_observations: np.ndarray  # (B, obs_dim)
     goals: np.ndarray  # (B, goal_dim), possibly relabelled
     actions: np.ndarray  # (B, act_dim)
-    rewards: np.ndarray  # (B,), recomputed for the relabelled goal
+    rewards: np.ndarray  # (B,), Σ_{i<m} γ^i·r_{t+i}, recomputed for the relabelled goal
+    discounts: np.ndarray  # (B,), γ^m: the weight of the bootstrap from next_observations = s_{t+m}
 
 
 class HerReplayBuffer:
@@ -74,7 +75,10 @@ class HerReplayBuffer:
     Each stored step keeps its observation, achieved goal, desired goal and action exactly once;
     relabelled goals are looked up at sample time, so the buffer costs
     4·(obs_dim + 2·goal_dim + act_dim) bytes per transition plus one observation and one achieved goal
-    per episode. Time-limit truncation is not a terminal state: every transition bootstraps.
+    per episode. Time-limit truncation is not a terminal state: every transition bootstraps. With
+    ``n_step`` > 1 a transition carries the discounted reward of up to n steps, all for its one (relabelled)
+    goal, and bootstraps from the state m = min(n, T - t) steps later (uncorrected n-step returns, as in
+    multi-step HER, Yang et al. 2021: faster propagation of the sparse reward, biased by the behaviour's actions).
     """
 
     def __init__(
@@ -89,6 +93,8 @@ class HerReplayBuffer:
         rng: np.random.Generator,
         priority: str = "uniform",
         dt: float = 1.0,
+        n_step: int = 1,
+        gamma: float = 1.0,
     ) -> None:
         """Args:
         capacity: transitions kept; rounded down to whole episodes (at least one).
@@ -101,6 +107,8 @@ class HerReplayBuffer:
             points), so that the few episodes in which an object moved are replayed more often than the many
             in which it stood still.
         dt: seconds per env step, for the energy's velocities.
+        n_step: n, the reward steps a transition sums before it bootstraps.
+        gamma: γ, the discount of those rewards and of the bootstrap.
         """
         self.horizon = horizon
         self.max_episodes = max(1, capacity // horizon)
@@ -113,6 +121,8 @@ class HerReplayBuffer:
         self.actions = np.zeros((self.max_episodes, horizon, act_dim), np.float32)
         self.priority = priority
         self.dt = dt
+        self.n_step = n_step
+        self.gamma = gamma
         self.energy = np.zeros((self.max_episodes, goal_dim // 3), np.float64)
         self._cumulative: np.ndarray | None = None  # cumulative replay weights, rebuilt after a store
         self.n_episodes = 0
@@ -170,8 +180,9 @@ class HerReplayBuffer:
         return np.searchsorted(self._cumulative, self.rng.random(batch_size) * total, side="right")
 
     def sample(self, batch_size: int) -> Transitions:
-        """Sample transitions uniformly; with probability k/(k+1) the goal becomes an achieved goal of the
-        same episode at a future step t' in [t+1, T], and the reward is recomputed for it."""
+        """Sample transitions (episodes as :meth:`_sample_episodes` draws them, steps uniformly); with
+        probability k/(k+1) the goal becomes an achieved goal of the same episode at a future step t' in
+        [t+1, T], and the rewards are recomputed for it."""
         if self.n_episodes == 0:
             raise RuntimeError("cannot sample from an empty replay buffer")
         ep = self._sample_episodes(batch_size)
@@ -180,11 +191,22 @@ class HerReplayBuffer:
         future_t = t + 1 + (self.rng.random(batch_size) * (self.horizon - t)).astype(np.int64)
         goals = self.desired_goals[ep, t]
         goals[relabel] = self.achieved_goals[ep[relabel], future_t[relabel]]
-        rewards = self.reward_fn(self.achieved_goals[ep, t + 1], goals)
+        steps = np.minimum(self.n_step, self.horizon - t)  # m, (B,)
+        rewards = self._discounted_rewards(ep, t, steps, goals)
         return Transitions(
             observations=self.observations[ep, t],
-            next_observations=self.observations[ep, t + 1],
+            next_observations=self.observations[ep, t + steps],
             goals=goals,
             actions=self.actions[ep, t],
-            rewards=np.asarray(rewards, np.float32),
+            rewards=rewards.astype(np.float32),
+            discounts=np.power(self.gamma, steps).astype(np.float32),
         )
+
+    def _discounted_rewards(self, ep: np.ndarray, t: np.ndarray, steps: np.ndarray, goals: np.ndarray) -> np.ndarray:
+        """(B,) Σ_{i<m} γ^i·r(achieved_{t+i+1}, goal) for m = ``steps`` (B,)."""
+        total = np.zeros(len(t), np.float64)
+        for i in range(int(steps.max())):
+            reached = np.minimum(t + i + 1, self.horizon)
+            reward = np.asarray(self.reward_fn(self.achieved_goals[ep, reached], goals), np.float64)
+            total += np.where(i < steps, self.gamma**i * reward, 0.0)
+        return total

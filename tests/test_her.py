@@ -45,6 +45,23 @@ def test_relabelled_goals_come_from_the_future_of_the_same_episode():
     assert goal_t.max() == T
 
 
+def test_n_step_transitions_sum_the_discounted_rewards_and_bootstrap_m_steps_later():
+    buffer = HerReplayBuffer(100 * T, T, 2, 3, 1, 4, reward_fn, np.random.default_rng(0), n_step=3, gamma=0.5)
+    for i in range(5):
+        buffer.store(episode_with_step_ids(i))
+    batch = buffer.sample(5000)
+    t = batch.observations[:, 0].astype(int)
+    m = np.minimum(3, T - t)  # the episode's end cuts the last transitions short
+    assert np.all(batch.next_observations[:, 0] == t + m)
+    np.testing.assert_allclose(batch.discounts, 0.5**m)
+    # Achieved goal j matches a goal only if that goal is the achieved goal of step j: r_{t+i} = 0 iff t+i+1 = t'.
+    goal_step = np.where(batch.goals[:, 0] == 100.0, -1, batch.goals[:, 1])
+    expected = sum(np.where(i < m, -(0.5**i) * (t + i + 1 != goal_step), 0.0) for i in range(3))
+    np.testing.assert_allclose(batch.rewards, expected)
+    assert set(np.round(batch.rewards[(goal_step == -1) & (m == 3)], 6)) == {-1.75}
+    assert (batch.rewards > -1.75).mean() > 0.3  # relabelled goals reached within the three steps
+
+
 def test_goal_episode_matches_transition_episode():
     buffer = make_buffer(k=1)
     for i in range(3):

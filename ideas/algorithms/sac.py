@@ -81,7 +81,7 @@ class SAC(Framework):
     def train(self, batch: Batch) -> dict[str, torch.Tensor]:
         """One SAC update: critics on the soft TD target, then actor and α, then the target critics."""
         next_q, next_log_prob = self.next_action_values(batch.next_inputs)
-        target = self.soft_target(batch.rewards, next_q, next_log_prob)
+        target = self.soft_target(batch.rewards, batch.discounts, next_q, next_log_prob)
         metrics = self.update_critics(batch, target)
         metrics |= self.update_actor_and_temperature(batch)
         self.update_target_critics()
@@ -101,11 +101,16 @@ class SAC(Framework):
         next_actions, next_log_prob = self.actor(next_inputs)
         return self.target_critics(next_inputs, next_actions), next_log_prob
 
-    def soft_target(self, rewards: torch.Tensor, next_q: torch.Tensor, next_log_prob: torch.Tensor) -> torch.Tensor:
-        """The soft TD target y (B,) from rewards r (B,), Q̄_i(s', a') (N, B) and log π(a'|s') (B,)."""
+    def soft_target(
+        self, rewards: torch.Tensor, discounts: torch.Tensor, next_q: torch.Tensor, next_log_prob: torch.Tensor
+    ) -> torch.Tensor:
+        """The soft TD target y (B,) from rewards r (B,), discounts γ (B,), Q̄_i(s', a') (N, B), log π(a'|s') (B,).
+
+        With n-step returns r is the discounted n-step reward and γ is γ^m (:class:`~ideas.framework.Batch`).
+        """
         alpha = self.temperature.alpha.detach()
         # eq. (8): y = r + γ·(min_i Q̄_i(s', a') - α·log π(a'|s')),  a' ~ π(·|s')
-        return rewards + self.hp.gamma * (next_q.min(0).values - alpha * next_log_prob)
+        return rewards + discounts * (next_q.min(0).values - alpha * next_log_prob)
 
     def update_critics(self, batch: Batch, target: torch.Tensor) -> dict[str, torch.Tensor]:
         """Minimise eq. (5) of every critic towards ``target`` (B,); logs the loss averaged over the critics.

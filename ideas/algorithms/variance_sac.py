@@ -99,7 +99,7 @@ class VarianceSAC(SAC):
         variance = next_q.var(0, correction=0)
         self.variance_range.update(variance)
         curiosity = self.variance_range.normalise(variance)
-        target = self.curious_target(batch.rewards, next_q, next_log_prob, curiosity)
+        target = self.curious_target(batch.rewards, batch.discounts, next_q, next_log_prob, curiosity)
         metrics = self.update_critics(batch, target)
         metrics |= self.update_actor_and_temperature(batch)
         self.update_target_critics()
@@ -112,10 +112,16 @@ class VarianceSAC(SAC):
         return metrics
 
     def curious_target(
-        self, rewards: torch.Tensor, next_q: torch.Tensor, next_log_prob: torch.Tensor, curiosity: torch.Tensor
+        self,
+        rewards: torch.Tensor,
+        discounts: torch.Tensor,
+        next_q: torch.Tensor,
+        next_log_prob: torch.Tensor,
+        curiosity: torch.Tensor,
     ) -> torch.Tensor:
-        """The TD target y (B,) from rewards r (B,), Q̄_i(s', a') (N, B), log π(a'|s') (B,) and S (B,)."""
-        lam, gamma = self.hp.lam, self.hp.gamma
+        """The TD target y (B,) from rewards r (B,), discounts γ (B,), Q̄_i(s', a') (N, B), log π(a'|s') (B,)
+        and S (B,); with n-step returns r and γ are the n-step reward and γ^m (:class:`~ideas.framework.Batch`)."""
+        lam, gamma = self.hp.lam, discounts
         alpha = self.temperature.alpha.detach()
         min_q = next_q.min(0).values
         if self.hp.target == "eq10":

@@ -18,10 +18,11 @@ def test_soft_target_matches_hand_computation(sac):
         sac.temperature.log_alpha.fill_(math.log(0.5))
     rewards = torch.tensor([-1.0, 0.0])
     next_q = torch.tensor([[-2.0, -1.0], [-3.0, 0.5], [-2.5, -0.2]])  # (N=3, B=2)
-    next_log_prob = torch.tensor([1.0, -2.0])
-    # y = r + γ (min_i Q̄_i - α log π): γ = 0.95, α = 0.5
-    expected = torch.tensor([-1.0 + 0.95 * (-3.0 - 0.5 * 1.0), 0.0 + 0.95 * (-1.0 + 0.5 * 2.0)])
-    torch.testing.assert_close(sac.soft_target(rewards, next_q, next_log_prob), expected)
+    next_log_prob = torch.tensor([1.0, -1.0])
+    discounts = torch.tensor([0.95, 0.95**2])  # a one-step and a two-step transition
+    # y = r + γ^m (min_i Q̄_i - α log π): γ = 0.95, α = 0.5
+    expected = torch.tensor([-1.0 + 0.95 * (-3.0 - 0.5 * 1.0), 0.0 + 0.9025 * (-1.0 + 0.5 * 1.0)])
+    torch.testing.assert_close(sac.soft_target(rewards, discounts, next_q, next_log_prob), expected)
 
 
 @pytest.mark.parametrize(("log_prob", "direction"), [(5.0, +1), (-5.0, -1)])

@@ -13,6 +13,7 @@ NEXT_Q = torch.tensor([[-1.0, -2.0, 0.0], [-3.0, -2.0, 0.0], [-2.0, -2.0, 3.0]])
 NEXT_LOG_PROB = torch.tensor([0.5, -1.0, 2.0])
 S = torch.tensor([0.2, 0.0, 1.0])
 GAMMA, ALPHA = 0.95, 0.5
+DISCOUNTS = torch.full((3,), GAMMA)  # one-step transitions: γ for every sample
 
 
 def vsac(*overrides):
@@ -43,7 +44,7 @@ def test_s_is_defined_when_the_variance_range_is_empty():
 
 def test_eq10_matches_hand_computation():
     agent = vsac("algorithm.lam=0.2", "algorithm.n_critics=3")
-    y = agent.curious_target(REWARDS, NEXT_Q, NEXT_LOG_PROB, S)
+    y = agent.curious_target(REWARDS, DISCOUNTS, NEXT_Q, NEXT_LOG_PROB, S)
     # y = (1-λ) r + γ (min Q̄ - α log π) + λ S, λ = 0.2
     expected = torch.tensor(
         [
@@ -57,7 +58,7 @@ def test_eq10_matches_hand_computation():
 
 def test_eq11_matches_hand_computation():
     agent = vsac("algorithm.lam=0.2", "algorithm.n_critics=3", "algorithm.target=eq11")
-    y = agent.curious_target(REWARDS, NEXT_Q, NEXT_LOG_PROB, S)
+    y = agent.curious_target(REWARDS, DISCOUNTS, NEXT_Q, NEXT_LOG_PROB, S)
     # y = r + γ min Q̄ + (1-λ) γ α H + λ S, H = -log π
     expected = torch.tensor(
         [
@@ -71,15 +72,16 @@ def test_eq11_matches_hand_computation():
 
 def test_lambda_one_removes_the_reward_from_eq10():
     agent = vsac("algorithm.lam=1.0", "algorithm.n_critics=3")
-    with_reward = agent.curious_target(REWARDS, NEXT_Q, NEXT_LOG_PROB, S)
-    without = agent.curious_target(torch.zeros(3), NEXT_Q, NEXT_LOG_PROB, S)
+    with_reward = agent.curious_target(REWARDS, DISCOUNTS, NEXT_Q, NEXT_LOG_PROB, S)
+    without = agent.curious_target(torch.zeros(3), DISCOUNTS, NEXT_Q, NEXT_LOG_PROB, S)
     torch.testing.assert_close(with_reward, without)
 
 
 def test_lambda_zero_eq10_is_the_sac_target():
     agent = vsac("algorithm.lam=0.0", "algorithm.n_critics=3")
     torch.testing.assert_close(
-        agent.curious_target(REWARDS, NEXT_Q, NEXT_LOG_PROB, S), agent.soft_target(REWARDS, NEXT_Q, NEXT_LOG_PROB)
+        agent.curious_target(REWARDS, DISCOUNTS, NEXT_Q, NEXT_LOG_PROB, S),
+        agent.soft_target(REWARDS, DISCOUNTS, NEXT_Q, NEXT_LOG_PROB),
     )
 
 

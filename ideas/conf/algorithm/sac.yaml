@@ -14,6 +14,7 @@ batch_size: 256
 buffer_size: 1000000
 her_k: 4
 her_priority: uniform   # uniform | energy (replay episodes whose achieved goals gained energy)
+n_step: 1            # reward steps per replayed transition before it bootstraps (n-step returns)
 updates_per_step: 1.0
 norm_clip: 5.0
 random_eps: 0.0       # probability of a uniformly random rollout action (exploration)
