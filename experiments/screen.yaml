@@ -1,0 +1,28 @@
+# The screen behind BlockStack's per-environment defaults (docs/tuning.md): SAC, two critics, on the default
+# task (one block, gripper 0.1 m above), 200,000 env steps (150,000 for the early uniform-replay run A).
+#   python experiments/run_study.py screen --tracking-uri <store>   # runs the seeds still missing
+#   python experiments/report.py screen --tracking-uri none          # tables and curves from the exports
+# Every setting the screen varies or relies on is pinned here, so a later change of the env's defaults cannot
+# mix into these results. Runs started before `n_step` existed ran one-step returns; their MLflow params were
+# given `algorithm.n_step: 1` afterwards, which is what they ran.
+name: screen
+seeds: [1, 2, 3]
+threshold: 0.8
+common:
+  env.n_blocks: 1
+  env.gripper_goal: above
+  eval_episodes: 20
+  epoch_steps: 5000
+  algorithm.gamma: 0.98
+  algorithm.batch_size: 512
+  algorithm.updates_per_step: 0.5
+  algorithm.random_eps: 0.3
+  algorithm.hidden: [256, 256, 256]
+environments:
+  BlockStack: {}
+panels:
+  "SAC on BlockStack (default task)": [uniform, energy, energy-3step]
+configurations:
+  uniform:        {algorithm: sac, algorithm.her_priority: uniform, algorithm.n_step: 1}
+  energy:         {algorithm: sac, algorithm.her_priority: energy, algorithm.n_step: 1, n_epochs: 40}
+  energy-3step:   {algorithm: sac, algorithm.her_priority: energy, algorithm.n_step: 3, n_epochs: 40}
