@@ -1,5 +1,6 @@
-# The screen behind BlockStack's per-environment defaults (docs/tuning.md): SAC, two critics, on the default
-# task (one block, gripper 0.1 m above), 200,000 env steps (150,000 for the early uniform-replay run A).
+# The screen behind BlockStack's per-environment defaults (docs/tuning.md): SAC (two critics) and variance SAC
+# (its defaults: four critics, eq. 10, λ 0.1) on the default task (one block, gripper 0.1 m above), 200,000
+# env steps (150,000 for the early uniform-replay run A).
 #   python experiments/run_study.py screen --tracking-uri <store>   # runs the seeds still missing
 #   python experiments/report.py screen --tracking-uri none          # tables and curves from the exports
 # Every setting the screen varies or relies on is pinned here, so a later change of the env's defaults cannot
@@ -21,8 +22,9 @@ common:
 environments:
   BlockStack: {}
 panels:
-  "SAC on BlockStack (default task)": [uniform, energy, energy-3step]
+  "SAC and variance SAC on BlockStack (default task)": [uniform, energy, energy-3step, variance_sac]
 configurations:
   uniform:        {algorithm: sac, algorithm.her_priority: uniform, algorithm.n_step: 1}
   energy:         {algorithm: sac, algorithm.her_priority: energy, algorithm.n_step: 1, n_epochs: 40}
   energy-3step:   {algorithm: sac, algorithm.her_priority: energy, algorithm.n_step: 3, n_epochs: 40}
+  variance_sac:   {algorithm: variance_sac, algorithm.her_priority: energy, algorithm.n_step: 1, n_epochs: 40}
