@@ -2,9 +2,10 @@
 # four critics each, λ ∈ {0.05, 0.1, 0.2, 0.5}, both TD targets (eq. 10 and eq. 11), five seeds.
 #   python experiments/run_study.py curious_sac --env FetchReach
 #   python experiments/report.py curious_sac
-# BlockStack and AntReach cost 10-100x more per useful step; on a 2-core machine they run a subset
-# (SAC against eq. 10 with λ = 0.2, three seeds) on the budget one session allows (~10 min per
-# BlockStack run and ~6 min per AntReach run here, fp32, beside a FetchReach run on the other core).
+# BlockStack runs at its default budget (21 runs of ~48 min for the λ screen: several sessions, two at a time;
+#   python experiments/run_study.py curious_sac --env BlockStack --tracking-uri <store>
+# exports each finished run, so the study grows across machines). AntReach keeps its earlier easier variant
+# until a configuration learns the default task (docs/tuning.md).
 name: curious_sac
 seeds: [1, 2, 3, 4, 5]
 threshold: 0.9              # the report's "env steps to 0.9 test success"
@@ -15,15 +16,20 @@ environments:
     n_epochs: 10
     epoch_steps: 200        # 2,000 env steps, evaluated every 200
     eval_episodes: 20
-  BlockStack:
+  BlockStack:               # the default task and budget, with the settings of ideas/conf/env/BlockStack.yaml pinned
     env.n_blocks: 1
     env.gripper_goal: above
-    n_epochs: 6
-    epoch_steps: 2500       # 15,000 env steps
-    eval_episodes: 10
+    n_epochs: 40
+    epoch_steps: 5000       # 200,000 env steps (~48 min per run with 4 critics beside a second run)
+    eval_episodes: 20
+    algorithm.gamma: 0.98
+    algorithm.batch_size: 512
     algorithm.updates_per_step: 0.5
-    configurations: [sac, eq10-lam0.2]
-    seeds: [1, 2, 3]
+    algorithm.random_eps: 0.3
+    algorithm.her_priority: energy
+    algorithm.n_step: 1
+    configurations: [sac, eq10-lam0.05, eq10-lam0.2, eq10-lam0.5, eq11-lam0.05, eq11-lam0.2, eq11-lam0.5]
+    seeds: [1, 2, 3]        # the λ screen; then seeds 4, 5 for sac and the best λ of each target
   AntReach:                 # an easier variant: start and goal within ±2 m, at least 1 m apart
     env.goal_range: 2.0
     env.start_range: 2.0
