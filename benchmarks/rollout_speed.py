@@ -11,7 +11,6 @@ this isolates what the policy call costs per env step. Prints a markdown table a
 from __future__ import annotations
 
 import argparse
-import contextlib
 import statistics
 import time
 from collections.abc import Callable
@@ -27,16 +26,11 @@ from ideas.runner import build_agent
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def with_grad_mode(agent: Framework, mode: Callable[[], contextlib.AbstractContextManager]) -> Callable[[], None]:
-    """One exploration episode whose policy calls run under ``mode``."""
-    act = type(agent).act
-
-    def act_under_mode(inputs: torch.Tensor, deterministic: bool) -> torch.Tensor:
-        with mode():
-            return act(agent, inputs, deterministic)
+def with_grad_mode(agent: Framework, mode: type) -> Callable[[], None]:
+    """One exploration episode whose policy calls run under ``mode`` (the framework's ``rollout_grad_mode``)."""
 
     def episode() -> None:
-        agent.act = act_under_mode
+        agent.rollout_grad_mode = mode
         agent.collect_episode()
 
     return episode
@@ -69,8 +63,8 @@ def main() -> None:
     torch.set_num_threads(1)
     agent = build_agent(spec_from_overrides([f"env={args.env}", "algorithm.random_eps=0.0"]))
     variants = {
-        "policy under torch.no_grad (before)": with_grad_mode(agent, torch.no_grad),
-        "policy under torch.inference_mode": with_grad_mode(agent, torch.inference_mode),
+        "policy under torch.no_grad": with_grad_mode(agent, torch.no_grad),
+        "policy under torch.inference_mode (the framework's)": with_grad_mode(agent, torch.inference_mode),
         "random actions, no policy (ceiling)": random_episode(agent),
     }
     rates: dict[str, list[float]] = {name: [] for name in variants}

@@ -100,6 +100,8 @@ class Framework(abc.ABC):
     """
 
     Hyperparameters: ClassVar[type] = FrameworkHyperparameters
+    # Grad mode of the per-step policy call in the rollouts (A/B: benchmarks/rollout_speed.py).
+    rollout_grad_mode: ClassVar[type] = torch.inference_mode
 
     def __init__(self, make_env: EnvFactory, hp: FrameworkHyperparameters, run: RunSettings) -> None:
         self.hp = hp
@@ -303,7 +305,7 @@ class Framework(abc.ABC):
     def policy_action(self, obs: dict[str, np.ndarray], deterministic: bool) -> np.ndarray:
         """The policy's action in [-1, 1] for one env observation dict."""
         inputs = np.concatenate([self.obs_norm(obs["observation"]), self.goal_norm(obs["desired_goal"])])
-        with torch.no_grad():
+        with self.rollout_grad_mode():
             action = self.act(torch.from_numpy(inputs).to(self.device).unsqueeze(0), deterministic)
         return action.squeeze(0).cpu().numpy()
 

@@ -5,7 +5,8 @@ angles) and the joint velocities qvel (14: torso linear and angular velocity, th
 Goal (desired and achieved), size 3: torso xyz. Reward: 0 within ``distance_threshold`` of the goal, else -1.
 The goal's x, y are uniform in ±``goal_range``, z in [0.45, 0.55]; the start x, y are uniform in
 ±``start_range``, resampled until they are more than ``min_start_distance`` from the goal. The arena's walls
-stand at ±7.5 m. The episode never terminates early (the time limit is the factory's).
+stand at ±7.5 m. One env step holds the action for ``frame_skip`` physics steps of 0.01 s. The episode never
+terminates early (the time limit is the factory's).
 """
 
 from __future__ import annotations
@@ -23,13 +24,12 @@ from ideas.hyperparameters import parse
 
 MODEL = Path(__file__).resolve().parent / "assets" / "ant_reach.xml"
 GOAL_Z = (0.45, 0.55)
-FRAME_SKIP = 5
 
 
 class AntReachEnv(MujocoEnv):
     """Reach a goal position with the ant's torso (layout in the module docstring)."""
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array", "depth_array", "human"], "render_fps": 20}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array", "depth_array", "human"]}
 
     def __init__(
         self,
@@ -37,12 +37,13 @@ class AntReachEnv(MujocoEnv):
         start_range: float = 6.0,
         min_start_distance: float = 8.0,
         distance_threshold: float = 0.4,
+        frame_skip: int = 5,
         render_mode: str | None = None,
         width: int = 480,
         height: int = 480,
     ) -> None:
         settings = {"goal_range": goal_range, "start_range": start_range, "min_start_distance": min_start_distance}
-        parse(AntReachParameters, settings | {"distance_threshold": distance_threshold}, "")
+        parse(AntReachParameters, settings | {"distance_threshold": distance_threshold, "frame_skip": frame_skip}, "")
         self.goal_range = goal_range
         self.start_range = start_range
         self.min_start_distance = min_start_distance
@@ -53,13 +54,14 @@ class AntReachEnv(MujocoEnv):
         observation_space = spaces.Dict({"observation": space, "achieved_goal": goal_space, "desired_goal": goal_space})
         super().__init__(
             str(MODEL),
-            FRAME_SKIP,
+            frame_skip,
             observation_space=observation_space,
             render_mode=render_mode,
             width=width,
             height=height,
             camera_name="track",
         )
+        self.metadata = {**self.metadata, "render_fps": round(1.0 / self.dt)}
         self._goal_site = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, "goal")
         legs = np.flatnonzero(self.model.jnt_type == mujoco.mjtJoint.mjJNT_HINGE)
         self._leg_qpos = self.model.jnt_qposadr[legs]

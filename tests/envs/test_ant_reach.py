@@ -56,6 +56,15 @@ def test_no_reset_leaves_the_ant_on_its_back():
         assert 1.0 - 2.0 * (x * x + y * y) > 0.5, f"seed {seed}: the torso's up axis points down"
 
 
+@pytest.mark.parametrize("frame_skip", [5, 40])
+def test_one_env_step_holds_the_action_for_frame_skip_physics_steps(frame_skip):
+    env = AntReachEnv(frame_skip=frame_skip)
+    env.reset(seed=0)
+    before = env.data.time
+    env.step(np.zeros(8))
+    assert env.data.time - before == pytest.approx(0.01 * frame_skip)
+
+
 def test_impossible_start_distance_is_refused_with_the_key_named():
     with pytest.raises(ConfigError, match=r"^min_start_distance=50 cannot be met"):
         AntReachEnv(min_start_distance=50.0)

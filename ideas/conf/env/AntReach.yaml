@@ -7,6 +7,7 @@ env:
   start_range: 6.0
   min_start_distance: 8.0
   distance_threshold: 0.4
+  frame_skip: 5             # physics steps of 0.01 s per env step (control period 0.05 s)
   max_episode_steps: 500
 n_epochs: 60
 epoch_steps: 5000           # 300,000 env steps
