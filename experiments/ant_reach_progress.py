@@ -1,0 +1,76 @@
+"""How far an AntReach policy gets: ``python experiments/ant_reach_progress.py <run dir> [--episodes 20]``.
+
+Loads the run's ``checkpoint.pt`` and plays deterministic test episodes (reset seeds 500,000 onwards, apart
+from the training and evaluation seeds). A success rate of 0 can hide a policy that walks most of the way:
+this prints the distance to the goal at the start, at the closest point and at the end, how often the torso
+was within the threshold at some step (reached) against at the last step (success), and how often the ant
+ended on its back.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from ideas.checkpoint import FILENAME, TrainingCheckpoint
+from ideas.config import load_spec
+from ideas.framework import Framework
+from ideas.runner import build_agent
+
+FIRST_SEED = 500_000
+
+
+def upright(quaternion: np.ndarray) -> bool:
+    """Whether the torso's up axis points up: the z component of R·e_z is 1 - 2(x² + y²) for q = (w, x, y, z)."""
+    _, x, y, _ = quaternion
+    return 1.0 - 2.0 * (x * x + y * y) > 0.0
+
+
+def episode_outcome(agent: Framework, seed: int) -> dict[str, float]:
+    """Distances to the goal (m) and the outcome of one deterministic test episode."""
+    env = agent.eval_env
+    obs, _ = env.reset(seed=seed)
+    goal = obs["desired_goal"]
+    start = float(np.linalg.norm(obs["achieved_goal"][:2] - goal[:2]))
+    closest = start
+    for _ in range(agent.horizon):
+        obs, _, _, _, info = env.step(agent.test_action(obs))
+        closest = min(closest, float(np.linalg.norm(obs["achieved_goal"][:2] - goal[:2])))
+    threshold = env.unwrapped.distance_threshold
+    return {
+        "start": start,
+        "closest": closest,
+        "end": float(np.linalg.norm(obs["achieved_goal"][:2] - goal[:2])),
+        "reached": float(closest < threshold),
+        "success": float(info["is_success"]),
+        "on_its_back": float(not upright(obs["observation"][3:7])),
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("run_dir", type=Path)
+    parser.add_argument("--episodes", type=int, default=20)
+    args = parser.parse_args()
+    state = TrainingCheckpoint.load(args.run_dir / FILENAME)
+    agent = build_agent(load_spec(state.config))
+    if not hasattr(agent.eval_env.unwrapped, "min_start_distance"):
+        raise SystemExit("error: this breakdown is for AntReach runs")
+    agent.load_training_state(state.training)
+    rows = [episode_outcome(agent, FIRST_SEED + i) for i in range(args.episodes)]
+    col = {key: np.array([row[key] for row in rows]) for key in rows[0]}
+    print(f"{args.episodes} test episodes after {state.training['loop']['env_steps']:,} env steps")
+    print(f"  success (within the threshold at the last step)   {col['success'].mean():.2f}")
+    print(f"  reached (within the threshold at some step)       {col['reached'].mean():.2f}")
+    print(f"  ended on its back                                 {col['on_its_back'].mean():.2f}")
+    print(
+        f"  median distance to the goal: start {np.median(col['start']):.2f} m, "
+        f"closest {np.median(col['closest']):.2f} m, end {np.median(col['end']):.2f} m"
+    )
+    print(f"  median fraction of the start distance covered     {np.median(1 - col['closest'] / col['start']):.2f}")
+
+
+if __name__ == "__main__":
+    main()
