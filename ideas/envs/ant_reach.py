@@ -5,8 +5,8 @@ angles) and the joint velocities qvel (14: torso linear and angular velocity, th
 Goal (desired and achieved), size 3: torso xyz. Reward: 0 within ``distance_threshold`` of the goal, else -1.
 The goal's x, y are uniform in ±``goal_range``, z in [0.45, 0.55]; the start x, y are uniform in
 ±``start_range``, resampled until they are more than ``min_start_distance`` from the goal. The arena's walls
-stand at ±7.5 m. One env step holds the action for ``frame_skip`` physics steps of 0.01 s. The episode never
-terminates early (the time limit is the factory's).
+stand at ±7.5 m. One env step holds the action for ``frame_skip`` physics steps of 0.01 s; a motor's torque at
+|action| = 1 is ``motor_gear``. The episode never terminates early (the time limit is the factory's).
 """
 
 from __future__ import annotations
@@ -38,12 +38,14 @@ class AntReachEnv(MujocoEnv):
         min_start_distance: float = 8.0,
         distance_threshold: float = 0.4,
         frame_skip: int = 5,
+        motor_gear: float = 150.0,
         render_mode: str | None = None,
         width: int = 480,
         height: int = 480,
     ) -> None:
         settings = {"goal_range": goal_range, "start_range": start_range, "min_start_distance": min_start_distance}
-        parse(AntReachParameters, settings | {"distance_threshold": distance_threshold, "frame_skip": frame_skip}, "")
+        control = {"frame_skip": frame_skip, "motor_gear": motor_gear}
+        parse(AntReachParameters, settings | {"distance_threshold": distance_threshold} | control, "")
         self.goal_range = goal_range
         self.start_range = start_range
         self.min_start_distance = min_start_distance
@@ -62,6 +64,7 @@ class AntReachEnv(MujocoEnv):
             camera_name="track",
         )
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.dt)}
+        self.model.actuator_gear[:, 0] = motor_gear
         self._goal_site = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, "goal")
         legs = np.flatnonzero(self.model.jnt_type == mujoco.mjtJoint.mjJNT_HINGE)
         self._leg_qpos = self.model.jnt_qposadr[legs]

@@ -65,6 +65,16 @@ def test_one_env_step_holds_the_action_for_frame_skip_physics_steps(frame_skip):
     assert env.data.time - before == pytest.approx(0.01 * frame_skip)
 
 
+def test_motor_gear_scales_the_torque():
+    torques = []
+    for gear in (150.0, 30.0):
+        env = AntReachEnv(motor_gear=gear)
+        env.reset(seed=0)
+        env.step(np.ones(8))
+        torques.append(env.data.qfrc_actuator[6:].copy())  # the 8 leg joints, after the free joint's 6 dofs
+    np.testing.assert_allclose(torques, [np.full(8, 150.0), np.full(8, 30.0)])
+
+
 def test_impossible_start_distance_is_refused_with_the_key_named():
     with pytest.raises(ConfigError, match=r"^min_start_distance=50 cannot be met"):
         AntReachEnv(min_start_distance=50.0)

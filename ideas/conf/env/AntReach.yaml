@@ -8,6 +8,7 @@ env:
   min_start_distance: 8.0
   distance_threshold: 0.4
   frame_skip: 5             # physics steps of 0.01 s per env step (control period 0.05 s)
+  motor_gear: 150.0         # torque of each leg motor at |action| = 1
   max_episode_steps: 500
 n_epochs: 60
 epoch_steps: 5000           # 300,000 env steps
