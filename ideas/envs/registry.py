@@ -49,8 +49,8 @@ class AntReachParameters:
     start_range: float = hyper(6.0, "start x, y uniform in ±start_range (m)", low=0.0, high=7.0)
     min_start_distance: float = hyper(8.0, "the start is resampled until farther than this from the goal (m)", low=0.0)
     distance_threshold: float = hyper(0.4, "success radius around the goal (m)", low=0.0, low_open=True)
-    frame_skip: int = hyper(5, "physics steps of 0.01 s per env step: the control period is frame_skip·0.01 s", low=1)
-    motor_gear: float = hyper(150.0, "torque of each leg motor at |action| = 1 (MJCF gear)", low=0.0, low_open=True)
+    frame_skip: int = hyper(40, "physics steps of 0.01 s per env step: the control period is frame_skip·0.01 s", low=1)
+    motor_gear: float = hyper(30.0, "torque of each leg motor at |action| = 1 (MJCF gear)", low=0.0, low_open=True)
     max_episode_steps: int = hyper(500, "steps per episode", low=1)
 
     def check_together(self, prefix: str) -> None:

@@ -1,15 +1,20 @@
 # @package _global_
 # AntReach (ideas/envs/ant_reach.py): a four-legged ant brings its torso to a goal position.
-# Choosing env=AntReach also brings its budget and evaluation below (docs/tuning.md); the command line wins.
+# Choosing env=AntReach also brings its budget, evaluation and algorithm settings below (docs/tuning.md, "AntReach");
+# the command line wins. They are framework-level keys, so every plugin inherits them.
 env:
   name: AntReach
   goal_range: 6.5
   start_range: 6.0
   min_start_distance: 8.0
   distance_threshold: 0.4
-  frame_skip: 5             # physics steps of 0.01 s per env step (control period 0.05 s)
-  motor_gear: 150.0         # torque of each leg motor at |action| = 1
+  frame_skip: 40            # physics steps of 0.01 s per env step: a 0.4 s control period, as Scilab-RL's AntReacher
+  motor_gear: 30.0          # torque of each leg motor at |action| = 1; at 150 random actions flip the ant in ~35 steps
   max_episode_steps: 500
 n_epochs: 60
 epoch_steps: 5000           # 300,000 env steps
 eval_episodes: 20
+algorithm:
+  gamma: 0.98               # a goal 8-17 m away is ~80-170 steps of walking: 0.95^80 = 0.017, 0.98^80 = 0.20
+  batch_size: 512
+  updates_per_step: 0.5     # 256 samples per env step, as BlockStack

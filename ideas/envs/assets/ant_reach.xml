@@ -1,13 +1,13 @@
 <!-- AntReach: a four-legged ant in a walled 15 m × 15 m arena, written for this project.
      Torso: a 0.25 m sphere; each leg: a hip (yaw) and an ankle (pitch) hinge, 8 motors in all.
-     The goal marker is moved by the environment. -->
+     The goal marker is moved by the environment; the env sets the motors' gear (env.motor_gear, default 30). -->
 <mujoco model="ant_reach">
   <compiler angle="degree" inertiafromgeom="true"/>
   <option timestep="0.01" integrator="RK4"/>
   <default>
     <joint armature="1" damping="1" limited="true"/>
     <geom conaffinity="0" condim="3" density="5.0" friction="1 0.5 0.5" margin="0.01" rgba="0.8 0.6 0.4 1"/>
-    <motor ctrllimited="true" ctrlrange="-1 1" gear="150"/>
+    <motor ctrllimited="true" ctrlrange="-1 1" gear="30"/>
   </default>
   <asset>
     <texture name="grid" type="2d" builtin="checker" rgb1="0.25 0.3 0.35" rgb2="0.3 0.35 0.4" width="512" height="512"/>
