@@ -4,8 +4,8 @@
 #   python experiments/report.py curious_sac
 # BlockStack runs at its default budget (21 runs of ~48 min for the λ screen: several sessions, two at a time;
 #   python experiments/run_study.py curious_sac --env BlockStack --tracking-uri <store>
-# exports each finished run, so the study grows across machines). AntReach keeps its earlier easier variant
-# until a configuration learns the default task (docs/tuning.md).
+# exports each finished run, so the study grows across machines). AntReach runs its default task at its default
+# budget (0.4 s control period, gear 30: docs/tuning.md), ~1.5-2 h per four-critic run beside a second run.
 name: curious_sac
 seeds: [1, 2, 3, 4, 5]
 threshold: 0.9              # the report's "env steps to 0.9 test success"
@@ -30,16 +30,25 @@ environments:
     algorithm.n_step: 1
     configurations: [sac, eq10-lam0.05, eq10-lam0.2, eq10-lam0.5, eq11-lam0.05, eq11-lam0.2, eq11-lam0.5]
     seeds: [1, 2, 3]        # the λ screen; then seeds 4, 5 for sac and the best λ of each target
-  AntReach:                 # an easier variant: start and goal within ±2 m, at least 1 m apart
-    env.goal_range: 2.0
-    env.start_range: 2.0
-    env.min_start_distance: 1.0
-    n_epochs: 4
-    epoch_steps: 2500       # 10,000 env steps (20 episodes of 500 steps)
-    eval_episodes: 4
+  AntReach:                 # the default task and budget, with the settings of ideas/conf/env/AntReach.yaml pinned
+    env.goal_range: 6.5
+    env.start_range: 6.0
+    env.min_start_distance: 8.0
+    env.distance_threshold: 0.4
+    env.frame_skip: 40
+    env.motor_gear: 30.0
+    env.max_episode_steps: 500
+    n_epochs: 30
+    epoch_steps: 10000      # 300,000 env steps
+    eval_episodes: 20
+    algorithm.gamma: 0.98
+    algorithm.batch_size: 512
     algorithm.updates_per_step: 0.5
-    configurations: [sac, eq10-lam0.2]
-    seeds: [1, 2, 3]
+    algorithm.random_eps: 0.0
+    algorithm.her_priority: uniform
+    algorithm.n_step: 1
+    configurations: [sac, eq10-lam0.2]   # eq10-lam0.2 until BlockStack's λ screen names the better configuration
+    seeds: [1, 2, 3, 4, 5]
 panels:                     # the report's learning-curve panels, SAC in both as the reference
   "TD target eq. (10)": [sac, eq10-lam0.05, eq10-lam0.1, eq10-lam0.2, eq10-lam0.5]
   "TD target eq. (11)": [sac, eq11-lam0.05, eq11-lam0.1, eq11-lam0.2, eq11-lam0.5]
