@@ -14,10 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ideas.checkpoint import FILENAME, TrainingCheckpoint
-from ideas.config import load_spec
 from ideas.framework import Framework
-from ideas.runner import build_agent
+from ideas.runner import trained_agent
 
 FIRST_SEED = 500_000
 
@@ -54,11 +52,9 @@ def main() -> None:
     parser.add_argument("run_dir", type=Path)
     parser.add_argument("--episodes", type=int, default=20)
     args = parser.parse_args()
-    state = TrainingCheckpoint.load(args.run_dir / FILENAME)
-    agent = build_agent(load_spec(state.config))
+    agent, state = trained_agent(args.run_dir)
     if not hasattr(agent.eval_env.unwrapped, "min_start_distance"):
         raise SystemExit("error: this breakdown is for AntReach runs")
-    agent.load_training_state(state.training)
     rows = [episode_outcome(agent, FIRST_SEED + i) for i in range(args.episodes)]
     col = {key: np.array([row[key] for row in rows]) for key in rows[0]}
     print(f"{args.episodes} test episodes after {state.training['loop']['env_steps']:,} env steps")

@@ -21,7 +21,7 @@ import yaml
 
 from ideas import mpi
 from ideas.checkpoint import FILENAME, CheckpointWriteError, TrainingCheckpoint, save_atomic
-from ideas.config import RunSpec
+from ideas.config import RunSpec, load_spec
 from ideas.envs.registry import make_env
 from ideas.exit_codes import EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERRUPTED, EXIT_WRITE_FAILED
 from ideas.failures import first_line
@@ -42,6 +42,14 @@ def build_agent(spec: RunSpec) -> Framework:
     torch.set_flush_denormal(True)
     make = partial(make_env, spec.env_name, spec.env_params)
     return spec.algorithm(make, spec.algorithm_hp, spec.run)
+
+
+def trained_agent(run_dir: Path) -> tuple[Framework, TrainingCheckpoint]:
+    """The agent of a run directory's ``checkpoint.pt`` in its trained state, and the checkpoint."""
+    state = TrainingCheckpoint.load(run_dir / FILENAME)
+    agent = build_agent(load_spec(state.config))
+    agent.load_training_state(state.training)
+    return agent, state
 
 
 class RunObserver(LoopObserver):

@@ -13,7 +13,7 @@ from mlflow.tracking import MlflowClient
 
 from ideas.checkpoint import CheckpointWriteError, TrainingCheckpoint
 from ideas.hyperparameters import ConfigError
-from ideas.runner import interrupted_message
+from ideas.runner import interrupted_message, trained_agent
 from tests.conftest import ROOT, TRAIN, experiment_id, run_train, tracking_uri
 
 RUN = (
@@ -222,3 +222,13 @@ def test_an_interrupt_before_any_checkpoint_says_there_is_nothing_to_resume(tmp_
     assert "nothing to resume" in interrupted_message(tmp_path / "checkpoint.pt", tmp_path)
     (tmp_path / "checkpoint.pt").write_bytes(b"")
     assert f"continue with resume={tmp_path}" in interrupted_message(tmp_path / "checkpoint.pt", tmp_path)
+
+
+def test_trained_agent_comes_back_from_a_run_directory_in_its_trained_state(tmp_path):
+    assert run_train(tmp_path, *RUN).returncode == 0
+    agent, state = trained_agent(tmp_path / "out")
+    assert agent.loop.env_steps == state.training["loop"]["env_steps"] > 0
+    for name, part in agent.stateful_parts().items():
+        for key, value in part.state_dict().items():
+            if isinstance(value, torch.Tensor):
+                assert torch.equal(value, state.training["parts"][name][key]), (name, key)
