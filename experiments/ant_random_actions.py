@@ -13,15 +13,9 @@ import itertools
 
 import numpy as np
 
-from ideas.envs.ant_reach import AntReachEnv
+from ideas.envs.ant_reach import AntReachEnv, torso_up
 
 STEPS = 500
-
-
-def on_its_back(quaternion: np.ndarray) -> bool:
-    """Whether the torso's up axis points down: R·e_z has z component 1 - 2(x² + y²) for q = (w, x, y, z)."""
-    _, x, y, _ = quaternion
-    return 1.0 - 2.0 * (x * x + y * y) < 0.0
 
 
 def random_episode(env: AntReachEnv, seed: int, rng: np.random.Generator) -> tuple[int, float]:
@@ -30,7 +24,7 @@ def random_episode(env: AntReachEnv, seed: int, rng: np.random.Generator) -> tup
     start, flipped_at = obs["achieved_goal"][:2].copy(), STEPS
     for t in range(STEPS):
         obs, *_ = env.step(rng.uniform(-1.0, 1.0, 8))
-        if flipped_at == STEPS and on_its_back(obs["observation"][3:7]):
+        if flipped_at == STEPS and torso_up(obs["observation"]) < 0.0:
             flipped_at = t
     return flipped_at, float(np.linalg.norm(obs["achieved_goal"][:2] - start))
 

@@ -14,16 +14,11 @@ from pathlib import Path
 
 import numpy as np
 
+from ideas.envs.ant_reach import torso_up
 from ideas.framework import Framework
 from ideas.runner import trained_agent
 
 FIRST_SEED = 500_000
-
-
-def upright(quaternion: np.ndarray) -> bool:
-    """Whether the torso's up axis points up: the z component of R·e_z is 1 - 2(x² + y²) for q = (w, x, y, z)."""
-    _, x, y, _ = quaternion
-    return 1.0 - 2.0 * (x * x + y * y) > 0.0
 
 
 def episode_outcome(agent: Framework, seed: int) -> dict[str, float]:
@@ -43,7 +38,7 @@ def episode_outcome(agent: Framework, seed: int) -> dict[str, float]:
         "end": float(np.linalg.norm(obs["achieved_goal"][:2] - goal[:2])),
         "reached": float(closest < threshold),
         "success": float(info["is_success"]),
-        "on_its_back": float(not upright(obs["observation"][3:7])),
+        "on_its_back": float(torso_up(obs["observation"]) < 0.0),
     }
 
 

@@ -26,6 +26,13 @@ MODEL = Path(__file__).resolve().parent / "assets" / "ant_reach.xml"
 GOAL_Z = (0.45, 0.55)
 
 
+def torso_up(observation: np.ndarray) -> float:
+    """The z component of the torso's up axis, from an observation's quaternion (w, x, y, z) at [3:7]:
+    1 upright, below 0 on its back (R·e_z has z = 1 - 2(x² + y²))."""
+    _, x, y, _ = observation[3:7]
+    return float(1.0 - 2.0 * (x * x + y * y))
+
+
 class AntReachEnv(MujocoEnv):
     """Reach a goal position with the ant's torso (layout in the module docstring)."""
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from ideas.envs.ant_reach import AntReachEnv
+from ideas.envs.ant_reach import AntReachEnv, torso_up
 from ideas.hyperparameters import ConfigError
 
 
@@ -52,8 +52,7 @@ def test_no_reset_leaves_the_ant_on_its_back():
         assert np.all((legs >= low) & (legs <= high)), seed
         for _ in range(60):
             env.step(np.zeros(8))
-        _, x, y, _ = env.data.qpos[3:7]
-        assert 1.0 - 2.0 * (x * x + y * y) > 0.5, f"seed {seed}: the torso's up axis points down"
+        assert torso_up(env.data.qpos) > 0.5, f"seed {seed}: the torso's up axis points down"
 
 
 @pytest.mark.parametrize("frame_skip", [5, 40])
