@@ -34,6 +34,7 @@ class Study:
         environments: environment name -> overrides, budget included (``n_epochs``, ``epoch_steps``).
         configurations: configuration label -> overrides (``algorithm``, ``algorithm.lam``, ...).
         panels: figure panel title -> the configurations it shows (empty: one panel with all of them).
+        reference: the configuration every other one is compared with (the report's verdicts).
     """
 
     name: str
@@ -43,6 +44,7 @@ class Study:
     environments: dict[str, Environment]
     configurations: dict[str, dict[str, Any]]
     panels: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    reference: str = ""
 
     def seeds_for(self, env: str) -> tuple[int, ...]:
         """The seeds asked for on ``env``."""
@@ -78,7 +80,9 @@ def load_study(path: Path) -> Study:
     seeds = raw["seeds"]
     if not (isinstance(seeds, list) and seeds and all(isinstance(s, int) and s >= 0 for s in seeds)):
         raise ConfigError(f"study {path}: 'seeds' must be a non-empty list of non-negative integers")
-    configurations = {label: dict(o or {}) for label, o in raw["configurations"].items()}
+    configurations = {label: dict(o or {}) for label, o in (raw["configurations"] or {}).items()}
+    if not configurations:
+        raise ConfigError(f"study {path}: 'configurations' is empty; declare at least one")
     envs = {}
     for name, overrides in raw["environments"].items():
         overrides = dict(overrides or {})
@@ -99,6 +103,9 @@ def load_study(path: Path) -> Study:
         unknown = [c for c in labels if c not in configurations]
         if unknown:
             raise ConfigError(f"study {path}: panel '{title}' names unknown configuration '{unknown[0]}'")
+    reference = str(raw.get("reference", next(iter(configurations))))
+    if reference not in configurations:
+        raise ConfigError(f"study {path}: 'reference' names unknown configuration '{reference}'")
     return Study(
         name=str(raw["name"]),
         seeds=tuple(seeds),
@@ -107,6 +114,7 @@ def load_study(path: Path) -> Study:
         environments=envs,
         configurations=configurations,
         panels=panels,
+        reference=reference,
     )
 
 

@@ -11,9 +11,11 @@ import numpy as np
 from ideas.study.declaration import Study
 from ideas.study.launch import runs_of
 from ideas.study.records import RunRecord, study_runs
-from ideas.study.statistics import bootstrap_interval, iqm, mean_band, steps_to_threshold
+from ideas.study.statistics import bootstrap_interval, difference_interval, iqm, mean_band, steps_to_threshold
 
 METRIC = "test/success_rate"
+# The curiosity bonus's traces (variance_sac's train() logs them): eq. (9)'s Var_min, Var_max and the batch mean of S.
+BONUS_METRICS = {"train/var_min": "Var_min", "train/var_max": "Var_max", "train/curiosity_S": "mean S (eq. 9)"}
 REPORT_TAG = "ideas.study.report"
 
 
@@ -156,6 +158,78 @@ def summary_table(study: Study, env: str, results: dict[str, ConfigResult], rng:
     return "\n".join(lines)
 
 
+def comparison_table(study: Study, env: str, results: dict[str, ConfigResult], rng: np.random.Generator) -> str:
+    """Markdown table of each configuration against the study's reference: the effect on final success and on
+    success averaged over all evaluations (difference of IQMs, 95% bootstrap interval over both groups' seeds)
+    and a verdict from the final success's interval: better or worse when it excludes 0, else within noise."""
+    ref = results.get(study.reference)
+    if ref is None:
+        return f"No finished runs of the reference configuration {study.reference}: no comparison."
+    lines = [
+        f"| configuration | seeds (vs {study.reference}) | Δ final success, IQM difference [95% CI] "
+        f"| Δ mean success over all evaluations [95% CI] | verdict on final success |",
+        "|---|---|---|---|---|",
+    ]
+    for label, result in results.items():
+        if label == study.reference:
+            continue
+        final, (low, high) = _effect(result.final, ref.final, rng)
+        area, area_interval = _effect(result.mean_success, ref.mean_success, rng)
+        verdict = "better" if low > 0 else "worse" if high < 0 else "within noise"
+        lines.append(
+            f"| {label} | {len(result.seeds)} vs {len(ref.seeds)} | {final:+.2f} [{low:+.2f}, {high:+.2f}] "
+            f"| {area:+.2f} [{area_interval[0]:+.2f}, {area_interval[1]:+.2f}] | {verdict} |"
+        )
+    return "\n".join(lines)
+
+
+def _effect(values: np.ndarray, reference: np.ndarray, rng: np.random.Generator) -> tuple[float, tuple[float, float]]:
+    return iqm(values) - iqm(reference), difference_interval(values, reference, iqm, rng)
+
+
+def bonus_traces(study: Study, env: str, runs: list[RunRecord]) -> dict[str, dict[str, ConfigResult]]:
+    """Configuration label -> bonus metric -> its per-seed traces on ``env``, for configurations that log them."""
+    traces: dict[str, dict[str, ConfigResult]] = {}
+    for label in study.configurations_for(env):
+        by_seed = runs_of(runs, study, env, label)
+        if by_seed and all(r.history(key) for r in by_seed.values() for key in BONUS_METRICS):
+            traces[label] = {
+                key: curves_on_common_steps(label, {s: r.history(key) for s, r in sorted(by_seed.items())})
+                for key in BONUS_METRICS
+            }
+    return traces
+
+
+def plot_bonus_traces(study: Study, env: str, traces: dict[str, dict[str, ConfigResult]], path: Path) -> Path:
+    """Var_min and Var_max (log scale, left) and the batch mean of S (right) against env steps, mean over
+    seeds, per configuration: whether the bonus stays informative through training or collapses to 0 or 1."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib import pyplot as plt
+
+    palette = colours(study)
+    fig, (ax_var, ax_s) = plt.subplots(1, 2, figsize=(14, 5), dpi=120)
+    for label, by_metric in traces.items():
+        low, high, s = (by_metric[key] for key in BONUS_METRICS)
+        ax_var.plot(high.steps, high.curves.mean(0), color=palette[label], label=f"{label} Var_max")
+        ax_var.plot(low.steps, low.curves.mean(0), color=palette[label], linestyle="--", label=f"{label} Var_min")
+        ax_s.plot(s.steps, s.curves.mean(0), color=palette[label], label=f"{label} (n={len(s.seeds)})")
+    ax_var.set_yscale("log")
+    ax_var.set_ylabel("critics' variance of Q̄(s', a')")
+    ax_s.set_ylabel("mean S over the batch")
+    ax_s.set_ylim(-0.02, 1.02)
+    for ax in (ax_var, ax_s):
+        ax.set_xlabel("env steps")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, ncol=2)
+    fig.suptitle(f"{study.name}: {env}, the curiosity bonus through training (mean over seeds)")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
 def _iqm_with_interval(values: np.ndarray, rng: np.random.Generator, fmt: str) -> str:
     low, high = bootstrap_interval(values, iqm, rng)
     return f"{fmt.format(iqm(values))} [{fmt.format(low)}, {fmt.format(high)}]"
@@ -189,6 +263,12 @@ def write_report(
         figure = plot_curves(study, env, results, out_dir / f"{env}_learning_curves.png", rng)
         figures.append(figure)
         sections += [f"![{env}]({figure.name})\n", summary_table(study, env, results, rng) + "\n"]
+        sections.append(f"Against {study.reference}:\n\n" + comparison_table(study, env, results, rng) + "\n")
+        traces = bonus_traces(study, env, runs)
+        if traces:
+            figure = plot_bonus_traces(study, env, traces, out_dir / f"{env}_curiosity_bonus.png")
+            figures.append(figure)
+            sections.append(f"![{env} curiosity bonus]({figure.name})\n")
     tables = out_dir / "tables.md"
     tables.write_text("\n".join(sections))
     if log_to_mlflow and tracking_uri is not None:

@@ -1,4 +1,5 @@
-"""Across-seed statistics of a study: interquartile mean, bootstrap intervals, steps to a success threshold."""
+"""Across-seed statistics of a study: interquartile mean, bootstrap intervals (of one configuration and of the
+difference between two), steps to a success threshold."""
 
 from __future__ import annotations
 
@@ -29,6 +30,27 @@ def bootstrap_interval(values: np.ndarray, statistic, rng: np.random.Generator) 
     stats = np.array([statistic(s) for s in samples])
     tail = (1.0 - CONFIDENCE) / 2.0 * 100.0
     low, high = np.percentile(stats, [tail, 100.0 - tail])
+    return float(low), float(high)
+
+
+def difference_interval(
+    values: np.ndarray, reference: np.ndarray, statistic, rng: np.random.Generator
+) -> tuple[float, float]:
+    """Percentile bootstrap 95% interval of ``statistic(values) - statistic(reference)``.
+
+    The two groups are independent runs (one seed each), so each group's seeds are resampled on their own.
+
+    Args:
+        values: (n,) one value per seed of the configuration.
+        reference: (m,) one value per seed of the configuration it is compared with.
+        statistic: a function of a 1-d array returning a float (e.g. :func:`iqm`).
+    """
+    x, y = np.asarray(values, np.float64), np.asarray(reference, np.float64)
+    xs = x[rng.integers(0, x.size, (N_BOOTSTRAP, x.size))]
+    ys = y[rng.integers(0, y.size, (N_BOOTSTRAP, y.size))]
+    differences = np.array([statistic(a) - statistic(b) for a, b in zip(xs, ys, strict=True)])
+    tail = (1.0 - CONFIDENCE) / 2.0 * 100.0
+    low, high = np.percentile(differences, [tail, 100.0 - tail])
     return float(low), float(high)
 
 

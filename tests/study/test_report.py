@@ -33,6 +33,8 @@ CURVES = {
     ("slow", 2): [0.0, 0.3, 0.5, 0.95],
 }
 
+BONUS = {"train/var_min": 1e-4, "train/var_max": 1e-2}
+
 
 @pytest.fixture
 def store(tmp_path):
@@ -48,6 +50,8 @@ def store(tmp_path):
             mlflow.log_params(common | {"mlflow.experiment": "synthetic"} | params_of[label])
             for step, value in zip(STEPS, curve, strict=True):
                 mlflow.log_metric("test/success_rate", value, step=step)
+                if label == "slow":  # variance_sac logs its bonus's traces
+                    mlflow.log_metrics(BONUS | {"train/curiosity_S": value / 2}, step=step)
     with mlflow.start_run():  # a crashed run of a missing seed must not count
         mlflow.log_params({"seed": 3, "env.name": "FetchReach", "algorithm.name": "variance_sac", "algorithm.lam": 0.2})
         mlflow.end_run(status="FAILED")
@@ -87,8 +91,29 @@ def test_report_flags_missing_seeds_and_writes_figures(store):
     assert "| ≥ 400 [400, 400] | 1/2 |" in slow  # censored seeds count, and the value is marked a lower bound
     figure = tmp_path / "report" / "FetchReach_learning_curves.png"
     assert figure.stat().st_size > 10_000
+    assert (tmp_path / "report" / "FetchReach_curiosity_bonus.png").stat().st_size > 10_000  # slow logs its bonus
     report_runs = mlflow.search_runs(experiment_names=["synthetic"], filter_string="tags.`ideas.study.report` = 'true'")
     assert len(report_runs) == 1
+
+
+def test_each_configuration_gets_a_verdict_against_the_reference(store):
+    study, uri, tmp_path = store
+    text = write_report(study, uri, tmp_path / "report", log_to_mlflow=False).read_text()
+    verdict = next(line for line in text.split("Against fast:")[1].splitlines() if line.startswith("| slow"))
+    # slow's final successes 0.4 and 0.95 against fast's 1.0, 1.0, 1.0: a resample of slow's two seeds has the
+    # mean 0.4, 0.675 or 0.95 (probabilities 1/4, 1/2, 1/4), so the 95% interval of the difference is [-0.60, -0.05]
+    assert "| 2 vs 3 |" in verdict and "[-0.60, -0.05]" in verdict and verdict.endswith("| worse |")
+    reversed_study = load_study_with(tmp_path, reference="slow")
+    text = write_report(reversed_study, uri, tmp_path / "reversed", log_to_mlflow=False).read_text()
+    assert next(line for line in text.splitlines() if line.startswith("| fast | 3 vs 2 |")).endswith("| better |")
+    with pytest.raises(ConfigError, match="'reference' names unknown configuration 'sack'"):
+        load_study_with(tmp_path, reference="sack")
+
+
+def load_study_with(folder: Path, **changes):
+    path = folder / "changed.yaml"
+    path.write_text(yaml.safe_dump(dict(STUDY, **changes)))
+    return load_study(path)
 
 
 def test_panels_are_drawn_side_by_side_and_must_name_known_configurations(store, tmp_path):

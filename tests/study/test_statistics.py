@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import scipy.stats
 
-from ideas.study.statistics import bootstrap_interval, iqm, mean_band, steps_to_threshold
+from ideas.study.statistics import bootstrap_interval, difference_interval, iqm, mean_band, steps_to_threshold
 
 
 def test_iqm_drops_the_outer_quartiles():
@@ -56,5 +56,24 @@ def test_iqm_and_bootstrap_agree_with_scipy(n):
     assert iqm(x) == pytest.approx(scipy.stats.trim_mean(x, 0.25))
     reference = scipy.stats.bootstrap((x,), iqm, n_resamples=20_000, method="percentile", vectorized=False, rng=1)
     low, high = bootstrap_interval(x, iqm, np.random.default_rng(0))
+    assert low == pytest.approx(reference.confidence_interval.low, abs=0.03)
+    assert high == pytest.approx(reference.confidence_interval.high, abs=0.03)
+
+
+def test_difference_interval_on_hand_computed_groups():
+    rng = np.random.default_rng(0)
+    assert difference_interval(np.full(3, 0.9), np.full(5, 0.4), np.mean, rng) == pytest.approx((0.5, 0.5))
+    # two seeds: a resample's mean is 0.4, 0.675 or 0.95 with probabilities 1/4, 1/2, 1/4; the reference is 1.0
+    low, high = difference_interval(np.array([0.4, 0.95]), np.ones(3), np.mean, rng)
+    assert (low, high) == pytest.approx((-0.6, -0.05))
+
+
+def test_difference_interval_agrees_with_scipys_two_sample_bootstrap():
+    rng = np.random.default_rng(3)
+    x, y = rng.uniform(0.3, 1.0, 5), rng.uniform(0.0, 0.7, 5)
+    reference = scipy.stats.bootstrap(
+        (x, y), lambda a, b: iqm(a) - iqm(b), n_resamples=20_000, method="percentile", vectorized=False, rng=1
+    )
+    low, high = difference_interval(x, y, iqm, np.random.default_rng(0))
     assert low == pytest.approx(reference.confidence_interval.low, abs=0.03)
     assert high == pytest.approx(reference.confidence_interval.high, abs=0.03)
