@@ -5,7 +5,7 @@
 # BlockStack runs at its default budget (21 runs of ~48 min for the λ screen: several sessions, two at a time;
 #   python experiments/run_study.py curious_sac --env BlockStack --tracking-uri <store>
 # exports each finished run, so the study grows across machines). AntReach runs its default task at its default
-# budget (0.4 s control period, gear 30: docs/tuning.md), ~1.5-2 h per four-critic run beside a second run.
+# budget (0.4 s control period, gear 30: docs/tuning.md), ~40-50 min per four-critic run beside a second run.
 name: curious_sac
 seeds: [1, 2, 3, 4, 5]
 threshold: 0.9              # the report's "env steps to 0.9 test success"
@@ -38,8 +38,8 @@ environments:
     env.frame_skip: 40
     env.motor_gear: 30.0
     env.max_episode_steps: 500
-    n_epochs: 30
-    epoch_steps: 10000      # 300,000 env steps
+    n_epochs: 15
+    epoch_steps: 10000      # 150,000 env steps
     eval_episodes: 20
     algorithm.gamma: 0.98
     algorithm.batch_size: 512

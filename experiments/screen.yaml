@@ -23,6 +23,7 @@ environments:
   BlockStack: {}
 panels:
   "SAC and variance SAC on BlockStack (default task)": [uniform, energy, energy-3step, variance_sac]
+reference: energy          # the BlockStack defaults: every other configuration is compared with them
 configurations:
   uniform:        {algorithm: sac, algorithm.her_priority: uniform, algorithm.n_step: 1}
   energy:         {algorithm: sac, algorithm.her_priority: energy, algorithm.n_step: 1, n_epochs: 40}

@@ -15,6 +15,8 @@ from ideas.study.statistics import bootstrap_interval, difference_interval, iqm,
 
 METRIC = "test/success_rate"
 # The curiosity bonus's traces (variance_sac's train() logs them): eq. (9)'s Var_min, Var_max and the batch mean of S.
+# Fewer seeds than this on either side: the effect is shown, but no verdict is drawn from its interval.
+VERDICT_MIN_SEEDS = 3
 BONUS_METRICS = {"train/var_min": "Var_min", "train/var_max": "Var_max", "train/curiosity_S": "mean S (eq. 9)"}
 REPORT_TAG = "ideas.study.report"
 
@@ -161,7 +163,8 @@ def summary_table(study: Study, env: str, results: dict[str, ConfigResult], rng:
 def comparison_table(study: Study, env: str, results: dict[str, ConfigResult], rng: np.random.Generator) -> str:
     """Markdown table of each configuration against the study's reference: the effect on final success and on
     success averaged over all evaluations (difference of IQMs, 95% bootstrap interval over both groups' seeds)
-    and a verdict from the final success's interval: better or worse when it excludes 0, else within noise."""
+    and a verdict from the final success's interval: better or worse when it excludes 0, else within noise (none
+    with fewer than :data:`VERDICT_MIN_SEEDS` seeds on either side, where the interval cannot show the spread)."""
     ref = results.get(study.reference)
     if ref is None:
         return f"No finished runs of the reference configuration {study.reference}: no comparison."
@@ -176,6 +179,8 @@ def comparison_table(study: Study, env: str, results: dict[str, ConfigResult], r
         final, (low, high) = _effect(result.final, ref.final, rng)
         area, area_interval = _effect(result.mean_success, ref.mean_success, rng)
         verdict = "better" if low > 0 else "worse" if high < 0 else "within noise"
+        if min(len(result.seeds), len(ref.seeds)) < VERDICT_MIN_SEEDS:
+            verdict = f"– (fewer than {VERDICT_MIN_SEEDS} seeds)"
         lines.append(
             f"| {label} | {len(result.seeds)} vs {len(ref.seeds)} | {final:+.2f} [{low:+.2f}, {high:+.2f}] "
             f"| {area:+.2f} [{area_interval[0]:+.2f}, {area_interval[1]:+.2f}] | {verdict} |"
@@ -263,7 +268,8 @@ def write_report(
         figure = plot_curves(study, env, results, out_dir / f"{env}_learning_curves.png", rng)
         figures.append(figure)
         sections += [f"![{env}]({figure.name})\n", summary_table(study, env, results, rng) + "\n"]
-        sections.append(f"Against {study.reference}:\n\n" + comparison_table(study, env, results, rng) + "\n")
+        if len(results) > 1:
+            sections.append(f"Against {study.reference}:\n\n" + comparison_table(study, env, results, rng) + "\n")
         traces = bonus_traces(study, env, runs)
         if traces:
             figure = plot_bonus_traces(study, env, traces, out_dir / f"{env}_curiosity_bonus.png")

@@ -34,6 +34,7 @@ CURVES = {
 }
 
 BONUS = {"train/var_min": 1e-4, "train/var_max": 1e-2}
+PARAMS = {"env.name": "FetchReach", "n_epochs": 4, "epoch_steps": 100, "mlflow.experiment": "synthetic"}
 
 
 @pytest.fixture
@@ -46,8 +47,7 @@ def store(tmp_path):
     params_of = {"fast": {"algorithm.name": "sac"}, "slow": {"algorithm.name": "variance_sac", "algorithm.lam": "0.2"}}
     for (label, seed), curve in CURVES.items():
         with mlflow.start_run():
-            common = {"seed": seed, "env.name": "FetchReach", "n_epochs": 4, "epoch_steps": 100}
-            mlflow.log_params(common | {"mlflow.experiment": "synthetic"} | params_of[label])
+            mlflow.log_params(PARAMS | {"seed": seed} | params_of[label])
             for step, value in zip(STEPS, curve, strict=True):
                 mlflow.log_metric("test/success_rate", value, step=step)
                 if label == "slow":  # variance_sac logs its bonus's traces
@@ -101,11 +101,18 @@ def test_each_configuration_gets_a_verdict_against_the_reference(store):
     text = write_report(study, uri, tmp_path / "report", log_to_mlflow=False).read_text()
     verdict = next(line for line in text.split("Against fast:")[1].splitlines() if line.startswith("| slow"))
     # slow's final successes 0.4 and 0.95 against fast's 1.0, 1.0, 1.0: a resample of slow's two seeds has the
-    # mean 0.4, 0.675 or 0.95 (probabilities 1/4, 1/2, 1/4), so the 95% interval of the difference is [-0.60, -0.05]
-    assert "| 2 vs 3 |" in verdict and "[-0.60, -0.05]" in verdict and verdict.endswith("| worse |")
+    # mean 0.4, 0.675 or 0.95 (probabilities 1/4, 1/2, 1/4), so the 95% interval of the difference is [-0.60, -0.05];
+    # two seeds are too few for a verdict
+    assert "| 2 vs 3 |" in verdict and "[-0.60, -0.05]" in verdict and verdict.endswith("| – (fewer than 3 seeds) |")
+    with mlflow.start_run():  # slow's third seed: 0.4, 0.95 and 0.6 against 1.0 on every seed of fast
+        mlflow.log_params(PARAMS | {"seed": 3, "algorithm.name": "variance_sac", "algorithm.lam": 0.2})
+        for step, value in zip(STEPS, [0.0, 0.1, 0.3, 0.6], strict=True):
+            mlflow.log_metrics({"test/success_rate": value} | BONUS | {"train/curiosity_S": value / 2}, step=step)
+    text = write_report(study, uri, tmp_path / "third", log_to_mlflow=False).read_text()
+    assert next(line for line in text.splitlines() if line.startswith("| slow | 3 vs 3 |")).endswith("| worse |")
     reversed_study = load_study_with(tmp_path, reference="slow")
     text = write_report(reversed_study, uri, tmp_path / "reversed", log_to_mlflow=False).read_text()
-    assert next(line for line in text.splitlines() if line.startswith("| fast | 3 vs 2 |")).endswith("| better |")
+    assert next(line for line in text.splitlines() if line.startswith("| fast | 3 vs 3 |")).endswith("| better |")
     with pytest.raises(ConfigError, match="'reference' names unknown configuration 'sack'"):
         load_study_with(tmp_path, reference="sack")
 

@@ -11,8 +11,9 @@ env:
   frame_skip: 40            # physics steps of 0.01 s per env step: a 0.4 s control period, as Scilab-RL's AntReacher
   motor_gear: 30.0          # torque of each leg motor at |action| = 1; at 150 random actions flip the ant in ~35 steps
   max_episode_steps: 500
-n_epochs: 30
-epoch_steps: 10000          # 300,000 env steps, evaluated every 10,000 (20 episodes of 500 steps cost ~30 s)
+n_epochs: 15
+epoch_steps: 10000          # 150,000 env steps, evaluated every 10,000 (20 episodes of 500 steps cost ~30 s);
+                            # three seeds run to 300,000 gained nothing after 150,000 (docs/tuning.md)
 eval_episodes: 20
 algorithm:
   gamma: 0.98               # a goal 8-17 m away is ~80-170 steps of walking: 0.95^80 = 0.017, 0.98^80 = 0.20
