@@ -8,7 +8,7 @@
 # budget (0.4 s control period, gear 30: docs/tuning.md), ~40-50 min per four-critic run beside a second run.
 name: curious_sac
 seeds: [1, 2, 3, 4, 5]
-threshold: 0.9              # the report's "env steps to 0.9 test success"
+threshold: 0.8              # the report's "env steps to 0.8 test success" (the hard tasks' target)
 common:
   algorithm.n_critics: 4
 environments:
