@@ -193,3 +193,13 @@ def test_the_report_rebuilds_from_exports_alone_and_the_launcher_counts_them_don
     assert (tmp_path / "clone" / "FetchReach_learning_curves.png").stat().st_size > 10_000
     assert plan(study, ["FetchReach"], fresh, tmp_path / "runs") == [("FetchReach", "slow", [3])]
     assert not (tmp_path / "fresh" / "mlflow.db").exists()  # reading a missing store does not create one
+
+
+@pytest.mark.parametrize("name", ["curious_sac", "screen", "ant_screen"])
+def test_committed_tables_are_what_the_committed_exports_rebuild(name, tmp_path):
+    """The committed results are reproducible: the report of a study's exports alone equals its tables.md."""
+    experiments = Path(__file__).resolve().parents[2] / "experiments"
+    results = experiments / "results" / name
+    study = load_study(experiments / f"{name}.yaml")
+    rebuilt = write_report(study, None, tmp_path, log_to_mlflow=False, exports=results / "runs")
+    assert rebuilt.read_text() == (results / "tables.md").read_text()
