@@ -1,22 +1,26 @@
 # The study of "Curious Learning with Multiple Soft Actor-Critics": SAC against variance-driven SAC,
-# four critics each, λ ∈ {0.05, 0.1, 0.2, 0.5}, both TD targets (eq. 10 and eq. 11), five seeds.
+# λ ∈ {0.05, 0.1, 0.2, 0.5}, both TD targets (eq. 10 and eq. 11), five seeds. Four critics each (the paper's
+# number) on FetchReach and BlockStack; two on AntReach, where SAC with four (the minimum of four target
+# critics) did not learn in the budget that two-critic SAC learns in (sac-4critics; experiments/results/RESULTS.md).
 #   python experiments/run_study.py curious_sac --env FetchReach
 #   python experiments/report.py curious_sac
 # BlockStack runs at its default budget (21 runs of ~48 min for the λ screen: several sessions, two at a time;
 #   python experiments/run_study.py curious_sac --env BlockStack --tracking-uri <store>
 # exports each finished run, so the study grows across machines). AntReach runs its default task at its default
-# budget (0.4 s control period, gear 30: docs/tuning.md), ~40-50 min per four-critic run beside a second run.
+# budget (0.4 s control period, gear 30: docs/tuning.md), ~30 min per two-critic run beside a second run.
 name: curious_sac
 seeds: [1, 2, 3, 4, 5]
 threshold: 0.8              # the report's "env steps to 0.8 test success" (the hard tasks' target)
-common:
-  algorithm.n_critics: 4
 environments:
   FetchReach:
+    algorithm.n_critics: 4
     n_epochs: 10
     epoch_steps: 200        # 2,000 env steps, evaluated every 200
     eval_episodes: 20
+    configurations: [sac, eq10-lam0.05, eq10-lam0.1, eq10-lam0.2, eq10-lam0.5,
+                     eq11-lam0.05, eq11-lam0.1, eq11-lam0.2, eq11-lam0.5]
   BlockStack:               # the default task and budget, with the settings of ideas/conf/env/BlockStack.yaml pinned
+    algorithm.n_critics: 4
     env.n_blocks: 1
     env.gripper_goal: above
     n_epochs: 40
@@ -31,6 +35,7 @@ environments:
     configurations: [sac, eq10-lam0.05, eq10-lam0.2, eq10-lam0.5, eq11-lam0.05, eq11-lam0.2, eq11-lam0.5]
     seeds: [1, 2, 3]        # the λ screen; then seeds 4, 5 for sac and the best λ of each target
   AntReach:                 # the default task and budget, with the settings of ideas/conf/env/AntReach.yaml pinned
+    algorithm.n_critics: 2
     env.goal_range: 6.5
     env.start_range: 6.0
     env.min_start_distance: 8.0
@@ -47,13 +52,15 @@ environments:
     algorithm.random_eps: 0.0
     algorithm.her_priority: uniform
     algorithm.n_step: 1
-    configurations: [sac, eq10-lam0.2]   # eq10-lam0.2 until BlockStack's λ screen names the better configuration
+    # eq10-lam0.2 until BlockStack's λ screen names the better configuration; sac-4critics: the paper's four
+    configurations: [sac, eq10-lam0.2, sac-4critics]
     seeds: [1, 2, 3, 4, 5]
 panels:                     # the report's learning-curve panels, SAC in both as the reference
   "TD target eq. (10)": [sac, eq10-lam0.05, eq10-lam0.1, eq10-lam0.2, eq10-lam0.5]
   "TD target eq. (11)": [sac, eq11-lam0.05, eq11-lam0.1, eq11-lam0.2, eq11-lam0.5]
 configurations:
   sac:            {algorithm: sac}
+  sac-4critics:   {algorithm: sac, algorithm.n_critics: 4}
   eq10-lam0.05:   {algorithm: variance_sac, algorithm.target: eq10, algorithm.lam: 0.05}
   eq10-lam0.1:    {algorithm: variance_sac, algorithm.target: eq10, algorithm.lam: 0.1}
   eq10-lam0.2:    {algorithm: variance_sac, algorithm.target: eq10, algorithm.lam: 0.2}
