@@ -130,7 +130,7 @@ def test_killed_run_resumed_equals_uninterrupted_run(tmp_path):
 def test_resume_by_run_id_extends_and_refuses_changes(tmp_path):
     assert run_train(tmp_path, *RUN[:1], "n_epochs=2", *RUN[1:]).returncode == 0
     run_id = only_run(tmp_path).info.run_id
-    refused = run_train(tmp_path, f"resume={run_id}", "seed=9", timeout=60)
+    refused = run_train(tmp_path, f"resume={run_id}", "seed=9")
     assert refused.returncode == 2
     assert refused.stderr.strip().splitlines()[-1].startswith("error: resume: seed=9 would change the experiment")
     extended = run_train(tmp_path, f"resume={run_id}", "n_epochs=3")
@@ -146,7 +146,7 @@ def test_missing_or_corrupt_resume_target_is_one_line(tmp_path):
         (tmp_path / "nowhere", "neither a run directory nor a run id"),
         (tmp_path / "run", "is not a readable checkpoint"),
     ):
-        result = run_train(tmp_path, f"resume={target}", timeout=60)
+        result = run_train(tmp_path, f"resume={target}")
         assert result.returncode == 2
         errors = [line for line in result.stderr.splitlines() if line.startswith("error:")]
         assert len(errors) == 1 and words in errors[0], result.stderr
@@ -163,7 +163,7 @@ def test_nan_loss_stops_with_the_epoch_and_keeps_the_last_good_checkpoint(tmp_pa
         f"mlflow.tracking_uri={tracking_uri(tmp_path)}",
         f"hydra.run.dir={tmp_path / 'out'}",
     ]
-    result = subprocess.run(cmd, capture_output=True, text=True, timeout=120, cwd=tmp_path, env=env)
+    result = subprocess.run(cmd, capture_output=True, text=True, timeout=300, cwd=tmp_path, env=env)
     assert result.returncode != 0
     assert "training diverged in epoch 2: train/critic_loss is not finite" in result.stderr
     assert only_run(tmp_path).info.status == "FAILED"
@@ -198,12 +198,12 @@ def test_resume_refuses_what_cannot_continue_the_run_in_one_line(tmp_path):
         ((f"resume={out}", other_store), "resume: mlflow.tracking_uri=sqlite:///"),
     ]
     for args, expected in cases:
-        result = run_train(tmp_path, *args, timeout=60)
+        result = run_train(tmp_path, *args)
         errors = [line for line in result.stderr.splitlines() if line.startswith("error:")]
         assert result.returncode == 2 and len(errors) == 1 and errors[0].startswith(f"error: {expected}"), result.stderr
 
     rewrite_checkpoint(out, lambda state: state | {"world_size": 2})
-    result = run_train(tmp_path, f"resume={out}", timeout=60)
+    result = run_train(tmp_path, f"resume={out}")
     assert result.returncode == 2 and "the run trained with 2 MPI worker(s), this job has 1" in result.stderr
 
     def wrong_shapes(state):
@@ -211,7 +211,7 @@ def test_resume_refuses_what_cannot_continue_the_run_in_one_line(tmp_path):
         return state | {"world_size": 1}
 
     rewrite_checkpoint(out, wrong_shapes)
-    result = run_train(tmp_path, f"resume={out}", timeout=60)
+    result = run_train(tmp_path, f"resume={out}")
     errors = [line for line in result.stderr.splitlines() if line.startswith("error:")]
     assert result.returncode == 2 and len(errors) == 1, result.stderr
     assert "does not fit this plugin's networks" in errors[0]

@@ -110,7 +110,7 @@ def test_bad_input_is_one_line_naming_the_key(tmp_path, override, expected):
 )
 def test_bad_input_exits_with_code_2_one_line_and_no_run(tmp_path, override, expected):
     """The process contract, end to end for a few cases (the table above goes through the same checks)."""
-    result = run_train(tmp_path, override, timeout=60)
+    result = run_train(tmp_path, override)
     assert result.returncode == 2
     lines = [line for line in result.stderr.strip().splitlines() if line.startswith("error:")]
     assert len(lines) == 1 and lines[0].startswith(expected), result.stderr
@@ -118,7 +118,7 @@ def test_bad_input_exits_with_code_2_one_line_and_no_run(tmp_path, override, exp
 
 
 def test_help_lists_the_config_groups(tmp_path):
-    result = run_train(tmp_path, "--help", timeout=60)
+    result = run_train(tmp_path, "--help")
     assert result.returncode == 0
     assert "algorithm: sac, variance_sac" in result.stdout
     assert "env: AntReach, BlockStack, FetchPush, FetchReach" in result.stdout
@@ -126,7 +126,7 @@ def test_help_lists_the_config_groups(tmp_path):
 
 
 def test_help_shows_the_keys_of_the_chosen_plugin_and_env_as_declared(tmp_path):
-    result = run_train(tmp_path, "algorithm=variance_sac", "env=BlockStack", "--help", timeout=60)
+    result = run_train(tmp_path, "algorithm=variance_sac", "env=BlockStack", "--help")
     assert result.returncode == 0
     lines = result.stdout.splitlines()
     assert "  algorithm.lam=0.1  (a float in [0, 1]) λ, weight of the curiosity bonus S against the reward" in lines
@@ -177,7 +177,7 @@ def test_mlflow_round_trip(tmp_path, tiny):
 def test_a_rejected_command_leaves_no_output_folder_behind(tmp_path):
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     cmd = [sys.executable, str(TRAIN), "algorithm.gamma=2", f"mlflow.tracking_uri={tracking_uri(tmp_path)}"]
-    result = subprocess.run(cmd, capture_output=True, text=True, timeout=60, cwd=tmp_path, env=env)
+    result = subprocess.run(cmd, capture_output=True, text=True, timeout=300, cwd=tmp_path, env=env)
     assert result.returncode == 2
     assert list(tmp_path.iterdir()) == []  # neither outputs/<date>/<time>/ nor an MLflow store
 

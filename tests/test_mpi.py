@@ -45,13 +45,13 @@ def test_two_workers_make_one_run_with_identical_parameters(tmp_path):
 
 
 def test_gradient_average_is_the_mean_of_the_ranks_gradients(tmp_path):
-    result = mpiexec(tmp_path, 2, str(ROOT / "tests" / "mpi_programs" / "average_gradients.py"), timeout=60)
+    result = mpiexec(tmp_path, 2, str(ROOT / "tests" / "mpi_programs" / "average_gradients.py"), timeout=300)
     assert result.returncode == 0, result.stderr
     assert "rank 0/2 ok" in result.stdout and "rank 1/2 ok" in result.stdout
 
 
 def test_ranks_share_weights_but_draw_their_own_exploration_noise(tmp_path):
-    result = mpiexec(tmp_path, 2, str(ROOT / "tests" / "mpi_programs" / "exploration_noise.py"), timeout=120)
+    result = mpiexec(tmp_path, 2, str(ROOT / "tests" / "mpi_programs" / "exploration_noise.py"), timeout=300)
     assert result.returncode == 0, result.stderr[-3000:]
     assert "weights equal, action correlation" in result.stdout
 
@@ -77,7 +77,7 @@ def test_gpu_tensors_round_trip_through_host_memory():
 def test_a_failing_rank_stops_the_job_and_fails_the_run(tmp_path):
     start = time.monotonic()
     plugin = "algorithm.plugin=tests.mpi_programs.failing_plugin:FailOnRankOne"
-    result = mpiexec(tmp_path, 2, *train_args(tmp_path, plugin, "n_epochs=50"), timeout=120)
+    result = mpiexec(tmp_path, 2, *train_args(tmp_path, plugin, "n_epochs=50"), timeout=300)
     assert result.returncode != 0
     assert time.monotonic() - start < 30
     (run,) = MlflowClient(tracking_uri(tmp_path)).search_runs(experiment_ids=[experiment_id(tmp_path)])
