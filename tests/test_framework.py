@@ -57,16 +57,20 @@ def test_random_eps_mixes_uniform_actions_into_the_rollouts():
 def test_training_throughput_excludes_evaluation_time(monkeypatch):
     agent = make_agent(*TINY, "n_epochs=1")
     evaluate = agent.evaluate
+    pause = 2.0
 
     def slow_evaluation():
-        time.sleep(1.0)
+        time.sleep(pause)
         return evaluate()
 
     monkeypatch.setattr(agent, "evaluate", slow_evaluation)
+    start = time.perf_counter()
     (metrics,) = agent.learn()
-    assert metrics["time/eval_seconds"] >= 1.0
-    # 50 env steps train in well under a second; with the evaluation counted the rate would be below 50/s
-    assert metrics["time/steps_per_s"] > metrics["time/env_steps"] / 1.0
+    elapsed = time.perf_counter() - start
+    assert metrics["time/eval_seconds"] >= pause
+    # Excluded, the rate's clock runs at most elapsed - pause; counted, it would run at least elapsed minus the
+    # loop's little bookkeeping, far more than elapsed - pause / 2. No bound on how fast the machine is.
+    assert metrics["time/steps_per_s"] > metrics["time/env_steps"] / (elapsed - pause / 2)
 
 
 def test_a_failing_run_is_marked_failed(tmp_path):
