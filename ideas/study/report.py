@@ -14,9 +14,9 @@ from ideas.study.records import RunRecord, study_runs
 from ideas.study.statistics import bootstrap_interval, difference_interval, iqm, mean_band, steps_to_threshold
 
 METRIC = "test/success_rate"
-# The curiosity bonus's traces (variance_sac's train() logs them): eq. (9)'s Var_min, Var_max and the batch mean of S.
 # Fewer seeds than this on either side: the effect is shown, but no verdict is drawn from its interval.
 VERDICT_MIN_SEEDS = 3
+# The curiosity bonus's traces (variance_sac's train() logs them): eq. (9)'s Var_min, Var_max and the batch mean of S.
 BONUS_METRICS = {"train/var_min": "Var_min", "train/var_max": "Var_max", "train/curiosity_S": "mean S (eq. 9)"}
 REPORT_TAG = "ideas.study.report"
 

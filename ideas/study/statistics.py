@@ -27,10 +27,7 @@ def bootstrap_interval(values: np.ndarray, statistic, rng: np.random.Generator) 
     if x.size == 1:
         return float(x[0]), float(x[0])
     samples = x[rng.integers(0, x.size, (N_BOOTSTRAP, x.size))]
-    stats = np.array([statistic(s) for s in samples])
-    tail = (1.0 - CONFIDENCE) / 2.0 * 100.0
-    low, high = np.percentile(stats, [tail, 100.0 - tail])
-    return float(low), float(high)
+    return _percentile_interval(np.array([statistic(s) for s in samples]))
 
 
 def difference_interval(
@@ -48,10 +45,7 @@ def difference_interval(
     x, y = np.asarray(values, np.float64), np.asarray(reference, np.float64)
     xs = x[rng.integers(0, x.size, (N_BOOTSTRAP, x.size))]
     ys = y[rng.integers(0, y.size, (N_BOOTSTRAP, y.size))]
-    differences = np.array([statistic(a) - statistic(b) for a, b in zip(xs, ys, strict=True)])
-    tail = (1.0 - CONFIDENCE) / 2.0 * 100.0
-    low, high = np.percentile(differences, [tail, 100.0 - tail])
-    return float(low), float(high)
+    return _percentile_interval(np.array([statistic(a) - statistic(b) for a, b in zip(xs, ys, strict=True)]))
 
 
 def mean_band(curves: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -68,10 +62,16 @@ def mean_band(curves: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray,
     if x.shape[0] == 1:
         return mean, mean.copy(), mean.copy()
     idx = rng.integers(0, x.shape[0], (N_BOOTSTRAP, x.shape[0]))
-    means = x[idx].mean(1)
-    tail = (1.0 - CONFIDENCE) / 2.0 * 100.0
-    low, high = np.percentile(means, [tail, 100.0 - tail], axis=0)
+    low, high = _percentile_interval(x[idx].mean(1))
     return mean, low, high
+
+
+def _percentile_interval(resampled: np.ndarray) -> tuple:
+    """The central :data:`CONFIDENCE` interval of bootstrap statistics (N_BOOTSTRAP, ...) along the first axis:
+    floats for scalar statistics, arrays for curves."""
+    tail = (1.0 - CONFIDENCE) / 2.0 * 100.0
+    low, high = np.percentile(resampled, [tail, 100.0 - tail], axis=0)
+    return (float(low), float(high)) if np.ndim(low) == 0 else (low, high)
 
 
 def steps_to_threshold(steps: np.ndarray, success: np.ndarray, threshold: float) -> float | None:
