@@ -24,6 +24,7 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 import torch
+from written_sections import written_sections
 
 from ideas.config import spec_from_overrides
 from ideas.envs.registry import entry, make_env
@@ -258,7 +259,7 @@ def main() -> None:
     lines += ["", "## 5. variance_sac's cost per update over sac (same N)", ""]
     lines += ["| critics N | time per update, variance_sac / sac |", "|---|---|"]
     lines += [f"| {n} | {ratio:.2f}× |" for n, ratio in overhead.items()]
-    lines += optimisation_log()
+    lines += written_sections()
     args.out.write_text("\n".join(lines) + "\n")
     print(f"wrote {args.out}")
 
@@ -289,15 +290,6 @@ def header() -> list[str]:
         f"stable-baselines3 {stable_baselines3.__version__}, numpy {np.__version__}",
         "",
     ]
-
-
-def optimisation_log() -> list[str]:
-    """The hand-kept optimisation log and the results other benchmark scripts wrote (benchmarks/results/)."""
-    lines: list[str] = []
-    for path in [ROOT / "benchmarks" / "optimisation_log.md", *sorted((ROOT / "benchmarks" / "results").glob("*.md"))]:
-        if path.exists():
-            lines += ["", *path.read_text().splitlines()]
-    return lines
 
 
 if __name__ == "__main__":
