@@ -22,10 +22,13 @@ common:
 environments:
   BlockStack: {}
 panels:
-  "SAC and variance SAC on BlockStack (default task)": [uniform, energy, energy-3step, variance_sac]
+  "SAC and variance SAC on BlockStack (default task)": [uniform, energy, energy-3step, variance_sac, one-critic]
 reference: energy          # the BlockStack defaults: every other configuration is compared with them
 configurations:
   uniform:        {algorithm: sac, algorithm.her_priority: uniform, algorithm.n_step: 1}
   energy:         {algorithm: sac, algorithm.her_priority: energy, algorithm.n_step: 1, n_epochs: 40}
   energy-3step:   {algorithm: sac, algorithm.her_priority: energy, algorithm.n_step: 3, n_epochs: 40}
   variance_sac:   {algorithm: variance_sac, algorithm.her_priority: energy, algorithm.n_step: 1, n_epochs: 40}
+  # no minimum over target critics: Scilab-RL's tuned SAC + HER configurations for FetchPush / PickAndPlace use
+  # one critic, and on AntReach the minimum of four critics learned far later than that of two
+  one-critic:     {algorithm: sac, algorithm.her_priority: energy, algorithm.n_step: 1, n_epochs: 40, algorithm.n_critics: 1}
