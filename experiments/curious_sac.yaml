@@ -33,7 +33,8 @@ environments:
     algorithm.her_priority: energy
     algorithm.n_step: 1
     configurations: [sac, eq10-lam0.05, eq10-lam0.2, eq10-lam0.5, eq11-lam0.05, eq11-lam0.2, eq11-lam0.5]
-    seeds: [1, 2, 3]        # the λ screen; then seeds 4, 5 for sac and the best λ of each target
+    seeds: [1, 2, 3]        # the λ screen; then seeds: [1, 2, 3, 4, 5] for sac and the best λ of each target,
+                            # seeds_per_configuration keeping the others at [1, 2, 3]
   AntReach:                 # the default task and budget, with the settings of ideas/conf/env/AntReach.yaml pinned
     algorithm.n_critics: 2
     env.goal_range: 6.5
@@ -55,6 +56,8 @@ environments:
     # eq10-lam0.2 until BlockStack's λ screen names the better configuration; sac-4critics: the paper's four
     configurations: [sac, eq10-lam0.2, sac-4critics]
     seeds: [1, 2, 3, 4, 5]
+    seeds_per_configuration:
+      sac-4critics: [1, 2]  # enough to show four critics miss the budget (0.10, 0.25 against two's 0.85-1.00)
 panels:                     # the report's learning-curve panels, SAC in both as the reference
   "TD target eq. (10)": [sac, eq10-lam0.05, eq10-lam0.1, eq10-lam0.2, eq10-lam0.5]
   "TD target eq. (11)": [sac, eq11-lam0.05, eq11-lam0.1, eq11-lam0.2, eq11-lam0.5]

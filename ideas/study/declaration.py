@@ -14,12 +14,15 @@ from ideas.hyperparameters import ConfigError
 @dataclass(frozen=True)
 class Environment:
     """One environment of a study: its overrides (budget included) and, optionally, a subset of the
-    study's configurations and seeds to run on it (for environments too expensive for the full grid)."""
+    study's configurations and seeds to run on it (for environments too expensive for the full grid), and
+    other seeds for some configurations (``seeds_per_configuration``: a screen's losers keep their 3 seeds
+    while the chosen ones go on to 5)."""
 
     name: str
     overrides: dict[str, Any]
     configurations: tuple[str, ...] | None = None
     seeds: tuple[int, ...] | None = None
+    seeds_per_configuration: dict[str, tuple[int, ...]] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -46,9 +49,10 @@ class Study:
     panels: dict[str, tuple[str, ...]] = field(default_factory=dict)
     reference: str = ""
 
-    def seeds_for(self, env: str) -> tuple[int, ...]:
-        """The seeds asked for on ``env``."""
-        return self.environments[env].seeds or self.seeds
+    def seeds_for(self, env: str, config: str | None = None) -> tuple[int, ...]:
+        """The seeds asked for on ``env`` (of ``config``, if it has its own)."""
+        environment = self.environments[env]
+        return environment.seeds_per_configuration.get(config) or environment.seeds or self.seeds
 
     def configurations_for(self, env: str) -> list[str]:
         """The configuration labels asked for on ``env``, in declaration order."""
@@ -77,24 +81,11 @@ def load_study(path: Path) -> Study:
     for key in ("name", "seeds", "environments", "configurations"):
         if key not in raw:
             raise ConfigError(f"study {path} has no '{key}' section")
-    seeds = raw["seeds"]
-    if not (isinstance(seeds, list) and seeds and all(isinstance(s, int) and s >= 0 for s in seeds)):
-        raise ConfigError(f"study {path}: 'seeds' must be a non-empty list of non-negative integers")
+    seeds = _seeds(raw["seeds"], f"study {path}: 'seeds'")
     configurations = {label: dict(o or {}) for label, o in (raw["configurations"] or {}).items()}
     if not configurations:
         raise ConfigError(f"study {path}: 'configurations' is empty; declare at least one")
-    envs = {}
-    for name, overrides in raw["environments"].items():
-        overrides = dict(overrides or {})
-        overrides.setdefault("env", name)
-        subset = overrides.pop("configurations", None)
-        env_seeds = overrides.pop("seeds", None)
-        unknown = [c for c in subset or () if c not in configurations]
-        if unknown:
-            raise ConfigError(f"study {path}: environment {name} names unknown configuration '{unknown[0]}'")
-        envs[name] = Environment(
-            name, overrides, tuple(subset) if subset else None, tuple(env_seeds) if env_seeds else None
-        )
+    envs = {name: _environment(path, name, dict(o or {}), configurations) for name, o in raw["environments"].items()}
     for label, overrides in configurations.items():
         if "algorithm" not in overrides:
             raise ConfigError(f"study {path}: configuration '{label}' names no algorithm")
@@ -116,6 +107,35 @@ def load_study(path: Path) -> Study:
         panels=panels,
         reference=reference,
     )
+
+
+def _environment(path: Path, name: str, overrides: dict[str, Any], configurations: dict[str, Any]) -> Environment:
+    """One entry of a declaration's ``environments`` section, checked against its ``configurations``."""
+    overrides.setdefault("env", name)
+    subset = overrides.pop("configurations", None)
+    env_seeds = overrides.pop("seeds", None)
+    per_configuration = overrides.pop("seeds_per_configuration", None) or {}
+    where = f"study {path}: environment {name}"
+    unknown = [c for c in subset or () if c not in configurations]
+    if unknown:
+        raise ConfigError(f"{where} names unknown configuration '{unknown[0]}'")
+    not_run = [c for c in per_configuration if c not in (subset or configurations)]
+    if not_run:
+        raise ConfigError(f"{where} gives seeds to '{not_run[0]}', which it does not run; add it to its configurations")
+    return Environment(
+        name,
+        overrides,
+        tuple(subset) if subset else None,
+        _seeds(env_seeds, f"{where}: 'seeds'") if env_seeds is not None else None,
+        {c: _seeds(s, f"{where}: 'seeds_per_configuration' of {c}") for c, s in per_configuration.items()},
+    )
+
+
+def _seeds(value: Any, what: str) -> tuple[int, ...]:
+    """A declared seed list as a tuple; ``what`` names it in the error."""
+    if not (isinstance(value, list) and value and all(isinstance(s, int) and s >= 0 for s in value)):
+        raise ConfigError(f"{what} must be a non-empty list of non-negative integers")
+    return tuple(value)
 
 
 def resolve_study_path(name_or_path: str, folder: Path) -> Path:

@@ -15,7 +15,7 @@ from ideas.study.records import RunRecord, export_finished, study_runs
 def runs_of(runs: list[RunRecord], study: Study, env: str, config: str) -> dict[int, RunRecord]:
     """Seed -> run for the finished runs of ``config`` on ``env`` (the latest one if a seed ran twice)."""
     overrides = study.overrides(env, config)
-    seeds = study.seeds_for(env)
+    seeds = study.seeds_for(env, config)
     found: dict[int, RunRecord] = {}
     for run in sorted(runs, key=lambda r: r.start_time):
         seed = int(run.params["seed"])
@@ -34,7 +34,7 @@ def plan(
     for env in envs:
         for config in study.configurations_for(env):
             done = runs_of(runs, study, env, config)
-            missing = [s for s in study.seeds_for(env) if s not in done]
+            missing = [s for s in study.seeds_for(env, config) if s not in done]
             if missing:
                 todo.append((env, config, missing))
     return todo

@@ -143,8 +143,8 @@ def summary_table(study: Study, env: str, results: dict[str, ConfigResult], rng:
         f"| seeds reaching {t:g} |",
         "|---|---|---|---|---|---|",
     ]
-    asked = len(study.seeds_for(env))
     for label in study.configurations_for(env):
+        asked = len(study.seeds_for(env, label))
         result = results.get(label)
         n_found = len(result.seeds) if result else 0
         seeds = f"{n_found}/{asked}" + ("" if n_found == asked else " ⚠ incomplete")
@@ -260,6 +260,8 @@ def write_report(
     for env in study.environments:
         results = collect(study, env, runs)
         seeds = ", ".join(map(str, study.seeds_for(env)))
+        for label, own in study.environments[env].seeds_per_configuration.items():
+            seeds += f"; {label}: " + ", ".join(map(str, own))
         settings = ", ".join(f"`{k}={v}`" for k, v in (study.common | study.environments[env].overrides).items())
         sections.append(f"## {env}\n\nSeeds asked: {seeds}. Settings: {settings}.\n")
         if not results:

@@ -168,6 +168,34 @@ def test_environments_can_ask_for_a_subset_of_configurations_and_seeds(tmp_path)
     assert plan(study, ["FetchReach"], f"sqlite:///{tmp_path / 'm.db'}") == [("FetchReach", "slow", [7])]
 
 
+def test_a_configuration_can_have_its_own_seeds(store):
+    """A screen's loser keeps the seeds it ran (no launch, complete), the reference goes on to more."""
+    _, uri, tmp_path = store
+    environment = {"n_epochs": 4, "epoch_steps": 100, "seeds": [1, 2, 3, 4]}
+    environment["seeds_per_configuration"] = {"slow": [1, 2]}
+    path = tmp_path / "confirm.yaml"
+    path.write_text(yaml.safe_dump(dict(STUDY, environments={"FetchReach": environment})))
+    study = load_study(path)
+    assert study.seeds_for("FetchReach", "slow") == (1, 2)
+    assert study.seeds_for("FetchReach", "fast") == (1, 2, 3, 4)
+    assert plan(study, ["FetchReach"], uri) == [("FetchReach", "fast", [4])]
+    text = write_report(study, uri, tmp_path / "report").read_text()
+    assert "Seeds asked: 1, 2, 3, 4; slow: 1, 2." in text
+    assert "| slow | 2/2 |" in text and "| fast | 3/4 ⚠ incomplete |" in text
+
+
+@pytest.mark.parametrize(
+    ("per_configuration", "message"),
+    [({"nobody": [1]}, "gives seeds to 'nobody'"), ({"slow": []}, "non-empty list"), ({"slow": [-1]}, "non-negative")],
+)
+def test_seeds_per_configuration_are_checked(tmp_path, per_configuration, message):
+    environment = {"configurations": ["fast", "slow"], "seeds_per_configuration": per_configuration}
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(dict(STUDY, environments={"FetchReach": environment})))
+    with pytest.raises(ConfigError, match=message):
+        load_study(path)
+
+
 def test_exports_hold_every_metric_and_round_trip(store):
     _, uri, tmp_path = store
     written = export_finished("synthetic", uri, tmp_path / "runs")
