@@ -20,7 +20,9 @@ common:
   algorithm.random_eps: 0.3
   algorithm.hidden: [256, 256, 256]
 environments:
-  BlockStack: {}
+  BlockStack:
+    seeds_per_configuration:
+      one-critic: [1]   # its Q-values diverged above the largest possible return (0): not worth two more seeds
 panels:
   "SAC and variance SAC on BlockStack (default task)": [uniform, energy, energy-3step, variance_sac, one-critic]
 reference: energy          # the BlockStack defaults: every other configuration is compared with them

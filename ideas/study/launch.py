@@ -13,13 +13,23 @@ from ideas.study.records import RunRecord, export_finished, study_runs
 
 
 def runs_of(runs: list[RunRecord], study: Study, env: str, config: str) -> dict[int, RunRecord]:
-    """Seed -> run for the finished runs of ``config`` on ``env`` (the latest one if a seed ran twice)."""
+    """Seed -> run for the finished runs of ``config`` on ``env`` (the latest one if a seed ran twice).
+
+    A run that also matches a configuration with more overrides belongs to that one: ``sac`` with
+    ``algorithm.n_critics: 1`` added is another configuration, not another run of ``sac``.
+    """
     overrides = study.overrides(env, config)
     seeds = study.seeds_for(env, config)
+    more_specific = [
+        other
+        for other in (study.overrides(env, c) for c in study.configurations_for(env) if c != config)
+        if len(other) > len(overrides)
+    ]
     found: dict[int, RunRecord] = {}
     for run in sorted(runs, key=lambda r: r.start_time):
         seed = int(run.params["seed"])
-        if seed in seeds and matches(run.params, overrides):
+        claimed = any(matches(run.params, other) for other in more_specific)
+        if seed in seeds and matches(run.params, overrides) and not claimed:
             found[seed] = run
     return found
 

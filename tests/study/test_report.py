@@ -196,6 +196,21 @@ def test_seeds_per_configuration_are_checked(tmp_path, per_configuration, messag
         load_study(path)
 
 
+def test_a_run_belongs_to_the_most_specific_configuration_it_matches(store):
+    """A run of `fast` with one more override is a run of the configuration that declares it, not of `fast`."""
+    _, uri, tmp_path = store
+    with mlflow.start_run():  # seed 1 again, later than fast's own seed 1, with algorithm.n_critics=1
+        mlflow.log_params(PARAMS | {"seed": 1, "algorithm.name": "sac", "algorithm.n_critics": 1})
+        for step in STEPS:
+            mlflow.log_metric("test/success_rate", 0.0, step=step)
+    configurations = dict(STUDY["configurations"], one={"algorithm": "sac", "algorithm.n_critics": 1})
+    path = tmp_path / "specific.yaml"
+    path.write_text(yaml.safe_dump(dict(STUDY, configurations=configurations)))
+    results = collect(load_study(path), "FetchReach", study_runs("synthetic", uri, None))
+    assert results["fast"].final.tolist() == [1.0, 1.0, 1.0]  # its own seed 1, not the later one-critic run
+    assert results["one"].seeds == [1] and results["one"].final.tolist() == [0.0]
+
+
 def test_exports_hold_every_metric_and_round_trip(store):
     _, uri, tmp_path = store
     written = export_finished("synthetic", uri, tmp_path / "runs")
