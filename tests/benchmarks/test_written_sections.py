@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import importlib.util
-import shutil
 from pathlib import Path
 
 import pytest
@@ -48,10 +47,8 @@ def test_refresh_replaces_the_written_sections_and_keeps_the_measured_rows(tmp_p
 
 def test_a_document_without_the_written_sections_is_refused(tmp_path):
     sections = load_written_sections()
-    benchmarks_dir = tmp_path / "benchmarks"
-    shutil.copytree(ROOT / "benchmarks", benchmarks_dir)
     document = tmp_path / "BENCHMARKS.md"
     document.write_text("# Benchmarks\n\nsomething else\n")
     with pytest.raises(ValueError, match=r"suite\.py"):
-        sections.refresh(document, benchmarks_dir)
+        sections.refresh(document)
     assert document.read_text() == "# Benchmarks\n\nsomething else\n"
