@@ -116,6 +116,8 @@ def _environment(path: Path, name: str, overrides: dict[str, Any], configuration
     env_seeds = overrides.pop("seeds", None)
     per_configuration = overrides.pop("seeds_per_configuration", None) or {}
     where = f"study {path}: environment {name}"
+    if not isinstance(per_configuration, dict):
+        raise ConfigError(f"{where}: 'seeds_per_configuration' must map configuration labels to seed lists")
     unknown = [c for c in subset or () if c not in configurations]
     if unknown:
         raise ConfigError(f"{where} names unknown configuration '{unknown[0]}'")

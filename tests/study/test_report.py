@@ -186,7 +186,12 @@ def test_a_configuration_can_have_its_own_seeds(store):
 
 @pytest.mark.parametrize(
     ("per_configuration", "message"),
-    [({"nobody": [1]}, "gives seeds to 'nobody'"), ({"slow": []}, "non-empty list"), ({"slow": [-1]}, "non-negative")],
+    [
+        ({"nobody": [1]}, "gives seeds to 'nobody'"),
+        ({"slow": []}, "non-empty list"),
+        ({"slow": [-1]}, "non-negative"),
+        ([1, 2], "must map configuration labels"),
+    ],
 )
 def test_seeds_per_configuration_are_checked(tmp_path, per_configuration, message):
     environment = {"configurations": ["fast", "slow"], "seeds_per_configuration": per_configuration}
