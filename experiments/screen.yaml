@@ -24,7 +24,7 @@ environments:
     seeds_per_configuration:
       one-critic: [1]   # its Q-values diverged above the largest possible return (0): not worth two more seeds
 panels:
-  "SAC and variance SAC on BlockStack (default task)": [uniform, energy, energy-3step, variance_sac, one-critic]
+  "SAC and variance SAC on BlockStack (default task)": [uniform, energy, energy-3step, variance_sac, one-critic, one-critic-clip, fp32]
 reference: energy          # the BlockStack defaults: every other configuration is compared with them
 configurations:
   uniform:        {algorithm: sac, algorithm.her_priority: uniform, algorithm.n_step: 1}
@@ -34,3 +34,7 @@ configurations:
   # no minimum over target critics: Scilab-RL's tuned SAC + HER configurations for FetchPush / PickAndPlace use
   # one critic, and on AntReach the minimum of four critics learned far later than that of two
   one-critic:     {algorithm: sac, algorithm.her_priority: energy, algorithm.n_step: 1, n_epochs: 40, algorithm.n_critics: 1}
+  # one critic with the TD target clipped to [-1/(1-γ), 0]: does the clip stop one-critic's divergence?
+  one-critic-clip: {algorithm: sac, algorithm.her_priority: energy, algorithm.n_step: 1, n_epochs: 40, algorithm.n_critics: 1, algorithm.clip_target: true}
+  # the defaults in fp32: is bf16 autocast (every other run here) costing the critic precision it needs?
+  fp32:           {algorithm: sac, algorithm.her_priority: energy, algorithm.n_step: 1, n_epochs: 40, precision: fp32}

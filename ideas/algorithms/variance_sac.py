@@ -18,7 +18,7 @@ import numpy as np
 import torch
 
 from ideas import mpi
-from ideas.algorithms.sac import SAC, SACHyperparameters
+from ideas.algorithms.sac import SAC, SPARSE_REWARD_BOUNDS, SACHyperparameters
 from ideas.framework import Batch, EnvFactory
 from ideas.hyperparameters import hyper
 from ideas.settings import RunSettings
@@ -100,7 +100,7 @@ class VarianceSAC(SAC):
         self.variance_range.update(variance)
         curiosity = self.variance_range.normalise(variance)
         target = self.curious_target(batch.rewards, batch.discounts, next_q, next_log_prob, curiosity)
-        metrics = self.update_critics(batch, target)
+        metrics = self.update_critics(batch, self.clipped(target))
         metrics |= self.update_actor_and_temperature(batch)
         self.update_target_critics()
         metrics |= {
@@ -110,6 +110,12 @@ class VarianceSAC(SAC):
             "var_max": torch.tensor(self.variance_range.high),
         }
         return metrics
+
+    def reward_bounds(self) -> tuple[float, float]:
+        """The range of one step's reward with the bonus S in [0, 1]: (1-λ)·r + λ·S (eq. 10) or r + λ·S (eq. 11)."""
+        low, high = SPARSE_REWARD_BOUNDS
+        reward_weight = 1.0 - self.hp.lam if self.hp.target == "eq10" else 1.0
+        return reward_weight * low, reward_weight * high + self.hp.lam
 
     def curious_target(
         self,

@@ -9,6 +9,7 @@ critic_lr: 0.001
 alpha_lr: 0.001
 alpha: 0.1
 learn_alpha: true
+clip_target: false    # clip the TD target to [r_min/(1-γ), r_max/(1-γ)], the discounted return's range
 hidden: [256, 256, 256]
 batch_size: 256
 buffer_size: 1000000
