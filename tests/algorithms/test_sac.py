@@ -67,6 +67,24 @@ def test_critic_loss_is_the_mean_of_the_critics_losses(sac, monkeypatch):
     assert float(metrics["critic_loss"]) == pytest.approx(5.0 / 6.0)
 
 
+@pytest.mark.parametrize(("clip", "expected"), [(True, [-10.0, -3.0, 0.0]), (False, [-12.0, -3.0, 0.5])])
+def test_clip_target_bounds_the_target_by_the_return_range(clip, expected):
+    """γ = 0.9 and rewards in [-1, 0]: no discounted return leaves [-1/(1-γ), 0] = [-10, 0]."""
+    agent = make_agent("algorithm.hidden=[16]", "algorithm.gamma=0.9", f"algorithm.clip_target={str(clip).lower()}")
+    target = torch.tensor([-12.0, -3.0, 0.5])
+    torch.testing.assert_close(agent.clipped(target), torch.tensor(expected))
+
+
+def test_train_fits_the_critics_to_the_clipped_target(monkeypatch):
+    agent = make_agent("algorithm.hidden=[16]", "algorithm.gamma=0.9", "algorithm.clip_target=true")
+    batch = sac_batch(agent)
+    monkeypatch.setattr(agent, "soft_target", lambda *args: torch.full_like(batch.rewards, 7.0))
+    seen = []
+    monkeypatch.setattr(agent, "update_critics", lambda batch, target: seen.append(target) or {})
+    agent.train(batch)
+    torch.testing.assert_close(seen[0], torch.zeros_like(batch.rewards))
+
+
 def test_train_reduces_critic_loss_on_a_fixed_batch(sac):
     batch = sac_batch(sac)
     first = float(sac.update_critics(batch, batch.rewards)["critic_loss"])
