@@ -28,6 +28,7 @@ from ideas.normalizer import RunningNormalizer
 from ideas.settings import RunSettings
 
 RANK_SEED_OFFSET = 1_000
+SPARSE_REWARD_BOUNDS = (-1.0, 0.0)  # every goal env here: -1 while the goal is missed, 0 once it is reached
 EVAL_SEED_OFFSET = 100_000
 
 
@@ -53,6 +54,9 @@ class FrameworkHyperparameters:
     norm_clip: float = hyper(5.0, "normalised observations and goals are clipped to ±norm_clip", low=0.0, low_open=True)
     random_eps: float = hyper(
         0.0, "probability of a uniformly random rollout action instead of the policy's", low=0.0, high=1.0
+    )
+    clip_target: bool = hyper(
+        False, "clip TD targets to the discounted return's range [r_min/(1-γ), r_max/(1-γ)] (baselines' HER)"
     )
 
 
@@ -162,6 +166,23 @@ class Framework(abc.ABC):
         return {}
 
     # ----------------------------------------------------------------- services for plugins
+    def reward_bounds(self) -> tuple[float, float]:
+        """The range [r_min, r_max] of one step's reward in the plugin's TD target (the env's sparse reward);
+        a plugin that adds a bonus to the reward widens it."""
+        return SPARSE_REWARD_BOUNDS
+
+    def clip_to_return_range(self, target: torch.Tensor) -> torch.Tensor:
+        """A TD target (B,) clipped to [r_min/(1-γ), r_max/(1-γ)] if ``clip_target``, else unchanged.
+
+        No discounted sum of rewards in [r_min, r_max] leaves that range, so a critic that bootstraps from
+        values outside it over- or underestimates without bound; the clip stops that feedback. A soft value's
+        entropy term can leave the range by α·|log π|/(1-γ); the clip gives that up.
+        """
+        if not self.hp.clip_target:
+            return target
+        low, high = (bound / (1.0 - self.hp.gamma) for bound in self.reward_bounds())
+        return target.clamp(low, high)
+
     def optimize(self, optimizer: torch.optim.Optimizer, loss: torch.Tensor) -> None:
         """Backpropagate ``loss``, average the gradients over all workers, and take one optimiser step."""
         optimizer.zero_grad(set_to_none=True)

@@ -17,8 +17,6 @@ from ideas.hyperparameters import hyper
 from ideas.networks import CriticEnsemble, SquashedGaussianActor
 from ideas.settings import RunSettings
 
-SPARSE_REWARD_BOUNDS = (-1.0, 0.0)
-
 
 @dataclass(frozen=True)
 class SACHyperparameters(FrameworkHyperparameters):
@@ -31,9 +29,6 @@ class SACHyperparameters(FrameworkHyperparameters):
     alpha_lr: float = hyper(1e-3, "Adam learning rate of log α", low=0.0, low_open=True)
     alpha: float = hyper(0.1, "initial temperature α (fixed if learn_alpha=false)", low=0.0, low_open=True)
     learn_alpha: bool = hyper(True, "learn α towards the target entropy -dim(A)")
-    clip_target: bool = hyper(
-        False, "clip the TD target to the discounted return's range [r_min/(1-γ), r_max/(1-γ)] (baselines' HER)"
-    )
 
 
 class Temperature(nn.Module):
@@ -84,29 +79,14 @@ class SAC(Framework):
         return self.actor(inputs, deterministic)[0]
 
     def train(self, batch: Batch) -> dict[str, torch.Tensor]:
-        """One SAC update: critics on the soft TD target, then actor and α, then the target critics."""
+        """One SAC update: critics on the soft TD target (clipped if ``clip_target``), then actor and α, then the
+        target critics."""
         next_q, next_log_prob = self.next_action_values(batch.next_inputs)
         target = self.soft_target(batch.rewards, batch.discounts, next_q, next_log_prob)
-        metrics = self.update_critics(batch, self.clipped(target))
+        metrics = self.update_critics(batch, self.clip_to_return_range(target))
         metrics |= self.update_actor_and_temperature(batch)
         self.update_target_critics()
         return metrics
-
-    def reward_bounds(self) -> tuple[float, float]:
-        """The range of one step's reward in the TD target: the goal envs' sparse -1 (missed) or 0 (reached)."""
-        return SPARSE_REWARD_BOUNDS
-
-    def clipped(self, target: torch.Tensor) -> torch.Tensor:
-        """``target`` (B,) clipped to [r_min/(1-γ), r_max/(1-γ)] if ``clip_target``, else unchanged.
-
-        No discounted sum of rewards in [r_min, r_max] leaves that range, so a critic that bootstraps from
-        values outside it overestimates (or underestimates) without bound; the clip stops the feedback. With
-        an entropy term the soft value can leave the range by α·|log π|/(1-γ), which the clip gives up.
-        """
-        if not self.hp.clip_target:
-            return target
-        low, high = (bound / (1.0 - self.hp.gamma) for bound in self.reward_bounds())
-        return target.clamp(low, high)
 
     # --------------------------------------------------------------- the pieces of an update
     @torch.no_grad()

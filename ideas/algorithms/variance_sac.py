@@ -18,8 +18,8 @@ import numpy as np
 import torch
 
 from ideas import mpi
-from ideas.algorithms.sac import SAC, SPARSE_REWARD_BOUNDS, SACHyperparameters
-from ideas.framework import Batch, EnvFactory
+from ideas.algorithms.sac import SAC, SACHyperparameters
+from ideas.framework import SPARSE_REWARD_BOUNDS, Batch, EnvFactory
 from ideas.hyperparameters import hyper
 from ideas.settings import RunSettings
 
@@ -100,7 +100,7 @@ class VarianceSAC(SAC):
         self.variance_range.update(variance)
         curiosity = self.variance_range.normalise(variance)
         target = self.curious_target(batch.rewards, batch.discounts, next_q, next_log_prob, curiosity)
-        metrics = self.update_critics(batch, self.clipped(target))
+        metrics = self.update_critics(batch, self.clip_to_return_range(target))
         metrics |= self.update_actor_and_temperature(batch)
         self.update_target_critics()
         metrics |= {

@@ -72,7 +72,7 @@ def test_clip_target_bounds_the_target_by_the_return_range(clip, expected):
     """γ = 0.9 and rewards in [-1, 0]: no discounted return leaves [-1/(1-γ), 0] = [-10, 0]."""
     agent = make_agent("algorithm.hidden=[16]", "algorithm.gamma=0.9", f"algorithm.clip_target={str(clip).lower()}")
     target = torch.tensor([-12.0, -3.0, 0.5])
-    torch.testing.assert_close(agent.clipped(target), torch.tensor(expected))
+    torch.testing.assert_close(agent.clip_to_return_range(target), torch.tensor(expected))
 
 
 def test_train_fits_the_critics_to_the_clipped_target(monkeypatch):

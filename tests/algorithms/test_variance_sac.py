@@ -81,7 +81,7 @@ def test_lambda_one_removes_the_reward_from_eq10():
 def test_clip_target_widens_the_return_range_by_the_bonus(target, bounds):
     """λ = 0.2, γ = 0.9: a step earns (1-λ)·r + λ·S in [-0.8, 0.2] (eq. 10) or r + λ·S in [-1, 0.2] (eq. 11)."""
     agent = vsac("algorithm.lam=0.2", "algorithm.gamma=0.9", f"algorithm.target={target}", "algorithm.clip_target=true")
-    clipped = agent.clipped(torch.tensor([-20.0, 1.0, 5.0]))
+    clipped = agent.clip_to_return_range(torch.tensor([-20.0, 1.0, 5.0]))
     torch.testing.assert_close(clipped, torch.tensor([bounds[0], 1.0, bounds[1]]))
 
 

@@ -9,7 +9,6 @@ critic_lr: 0.001
 alpha_lr: 0.001
 alpha: 0.1
 learn_alpha: true
-clip_target: false    # clip the TD target to [r_min/(1-γ), r_max/(1-γ)], the discounted return's range
 hidden: [256, 256, 256]
 batch_size: 256
 buffer_size: 1000000
@@ -19,3 +18,4 @@ n_step: 1            # reward steps per replayed transition before it bootstraps
 updates_per_step: 1.0
 norm_clip: 5.0
 random_eps: 0.0       # probability of a uniformly random rollout action (exploration)
+clip_target: false    # clip TD targets to [r_min/(1-γ), r_max/(1-γ)], the discounted return's range
