@@ -23,10 +23,9 @@ environments:
   BlockStack:
     seeds_per_configuration:
       one-critic: [1]   # its Q-values diverged above the largest possible return (0): not worth two more seeds
-      two-blocks-one-critic-clip: [1]   # issue 13's stretch: the number at the largest budget affordable (one seed)
+      fp32: [1]                 # a first look at precision; one-critic-clip-fp32 takes it to three seeds
 panels:
-  "SAC and variance SAC on BlockStack (default task)": [uniform, energy, energy-3step, variance_sac, one-critic, one-critic-clip, one-critic-clip-u1, fp32, one-critic-clip-fp32]
-  "SAC on BlockStack with two blocks": [two-blocks-one-critic-clip]
+  "SAC and variance SAC on BlockStack (default task)": [uniform, energy, energy-3step, variance_sac, one-critic, one-critic-clip, fp32, one-critic-clip-fp32]
 reference: energy          # the BlockStack defaults: every other configuration is compared with them
 configurations:
   uniform:        {algorithm: sac, algorithm.her_priority: uniform, algorithm.n_step: 1}
@@ -38,11 +37,7 @@ configurations:
   one-critic:     {algorithm: sac, algorithm.her_priority: energy, algorithm.n_step: 1, n_epochs: 40, algorithm.n_critics: 1}
   # one critic with the TD target clipped to [-1/(1-γ), 0]: does the clip stop one-critic's divergence?
   one-critic-clip: {algorithm: sac, algorithm.her_priority: energy, algorithm.n_step: 1, n_epochs: 40, algorithm.n_critics: 1, algorithm.clip_target: true}
-  # one critic, clipped, spending the time one critic saves on twice the updates (512 samples per env step)
-  one-critic-clip-u1: {algorithm: sac, algorithm.her_priority: energy, algorithm.n_step: 1, n_epochs: 40, algorithm.n_critics: 1, algorithm.clip_target: true, algorithm.updates_per_step: 1.0}
   # one-critic-clip in fp32: does the precision the fp32 run hints at add to the clip's gain?
   one-critic-clip-fp32: {algorithm: sac, algorithm.her_priority: energy, algorithm.n_step: 1, n_epochs: 40, algorithm.n_critics: 1, algorithm.clip_target: true, precision: fp32}
-  # one-critic-clip on the two-block tower (100-step episodes; the goal holds the gripper and both blocks)
-  two-blocks-one-critic-clip: {algorithm: sac, algorithm.her_priority: energy, algorithm.n_step: 1, n_epochs: 40, algorithm.n_critics: 1, algorithm.clip_target: true, env.n_blocks: 2}
   # the defaults in fp32: is bf16 autocast (every other run here) costing the critic precision it needs?
   fp32:           {algorithm: sac, algorithm.her_priority: energy, algorithm.n_step: 1, n_epochs: 40, precision: fp32}
