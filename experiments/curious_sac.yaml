@@ -32,7 +32,6 @@ environments:
     algorithm.random_eps: 0.3
     algorithm.her_priority: energy
     algorithm.n_step: 1
-    precision: fp32         # bf16 autocast cost BlockStack its learning (docs/tuning.md); slower than the bf16 timing above
     configurations: [sac, eq10-lam0.05, eq10-lam0.2, eq10-lam0.5, eq11-lam0.05, eq11-lam0.2, eq11-lam0.5]
     seeds: [1, 2, 3]        # the λ screen; then seeds: [1, 2, 3, 4, 5] for sac and the best λ of each target,
                             # seeds_per_configuration keeping the others at [1, 2, 3]
