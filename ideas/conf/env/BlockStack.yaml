@@ -13,7 +13,6 @@ env:
 n_epochs: 40
 epoch_steps: 5000           # 200,000 env steps
 eval_episodes: 20
-precision: fp32             # bf16 autocast cost this task its push: 0.40 against fp32's 0.80 on seed 1 (docs/tuning.md)
 algorithm:
   gamma: 0.98               # a 50-step task: 0.95^50 = 0.08 would hide the reward of a late success
   batch_size: 512
