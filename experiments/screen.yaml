@@ -1,5 +1,6 @@
-# The screen behind BlockStack's per-environment defaults (docs/tuning.md): SAC (two critics) and variance SAC
-# (its defaults: four critics, eq. 10, λ 0.1) on the default task (one block, gripper 0.1 m above), 200,000
+# The screen behind BlockStack's per-environment defaults (docs/tuning.md): SAC (two critics; one critic with and
+# without the TD-target clip; fp32 against bf16) and variance SAC (its defaults: four critics, eq. 10, λ 0.1) on
+# the default task (one block, gripper 0.1 m above), 200,000
 # env steps (150,000 for the early uniform-replay run A).
 #   python experiments/run_study.py screen --tracking-uri <store>   # runs the seeds still missing
 #   python experiments/report.py screen --tracking-uri none          # tables and curves from the exports
@@ -23,7 +24,8 @@ environments:
   BlockStack:
     seeds_per_configuration:
       one-critic: [1]   # its Q-values diverged above the largest possible return (0): not worth two more seeds
-      fp32: [1]                 # a first look at precision; one-critic-clip-fp32 takes it to three seeds
+      fp32: [1]                   # a first look at precision (seed 3: docs/tuning.md)
+      one-critic-clip-fp32: [1, 3]  # seeds 1 and 3 against one-critic-clip's bf16 runs of the same seeds
 panels:
   "SAC and variance SAC on BlockStack (default task)": [uniform, energy, energy-3step, variance_sac, one-critic, one-critic-clip, fp32, one-critic-clip-fp32]
 reference: energy          # the BlockStack defaults: every other configuration is compared with them
@@ -37,7 +39,7 @@ configurations:
   one-critic:     {algorithm: sac, algorithm.her_priority: energy, algorithm.n_step: 1, n_epochs: 40, algorithm.n_critics: 1}
   # one critic with the TD target clipped to [-1/(1-γ), 0]: does the clip stop one-critic's divergence?
   one-critic-clip: {algorithm: sac, algorithm.her_priority: energy, algorithm.n_step: 1, n_epochs: 40, algorithm.n_critics: 1, algorithm.clip_target: true}
-  # one-critic-clip in fp32: does the precision the fp32 run hints at add to the clip's gain?
+  # one-critic-clip in fp32: does the gain the fp32 run showed on seed 1 carry over to the clipped one critic?
   one-critic-clip-fp32: {algorithm: sac, algorithm.her_priority: energy, algorithm.n_step: 1, n_epochs: 40, algorithm.n_critics: 1, algorithm.clip_target: true, precision: fp32}
   # the defaults in fp32: is bf16 autocast (every other run here) costing the critic precision it needs?
   fp32:           {algorithm: sac, algorithm.her_priority: energy, algorithm.n_step: 1, n_epochs: 40, precision: fp32}
