@@ -28,8 +28,8 @@ from ideas.normalizer import RunningNormalizer
 from ideas.settings import RunSettings
 
 RANK_SEED_OFFSET = 1_000
-SPARSE_REWARD_BOUNDS = (-1.0, 0.0)  # every goal env here: -1 while the goal is missed, 0 once it is reached
 EVAL_SEED_OFFSET = 100_000
+SPARSE_REWARD_BOUNDS = (-1.0, 0.0)  # every goal env here: -1 while the goal is missed, 0 once it is reached
 
 
 @dataclass(frozen=True)
