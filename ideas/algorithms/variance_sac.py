@@ -19,7 +19,7 @@ import torch
 
 from ideas import mpi
 from ideas.algorithms.sac import SAC, SACHyperparameters
-from ideas.framework import SPARSE_REWARD_BOUNDS, Batch, EnvFactory
+from ideas.framework import Batch, EnvFactory
 from ideas.hyperparameters import hyper
 from ideas.settings import RunSettings
 
@@ -113,7 +113,7 @@ class VarianceSAC(SAC):
 
     def reward_bounds(self) -> tuple[float, float]:
         """The range of one step's reward with the bonus S in [0, 1]: (1-λ)·r + λ·S (eq. 10) or r + λ·S (eq. 11)."""
-        low, high = SPARSE_REWARD_BOUNDS
+        low, high = super().reward_bounds()
         reward_weight = 1.0 - self.hp.lam if self.hp.target == "eq10" else 1.0
         return reward_weight * low, reward_weight * high + self.hp.lam
 
