@@ -23,7 +23,7 @@ environments:
   BlockStack:
     seeds_per_configuration:
       one-critic: [1]   # its Q-values diverged above the largest possible return (0): not worth two more seeds
-      fp32: [1]                   # a first look at precision (seed 3 stopped at 155,000: docs/tuning.md)
+      fp32: [1, 2, 3]             # precision: seed 3 stopped at 155,000 in session 7 and was resumed
       one-critic-clip-fp32: [1, 3]  # seeds 1 and 3 against one-critic-clip's bf16 runs of the same seeds
 panels:
   "SAC and variance SAC on BlockStack (default task)": [uniform, energy, energy-3step, variance_sac, one-critic, one-critic-clip, fp32, one-critic-clip-fp32]
