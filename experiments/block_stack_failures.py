@@ -2,7 +2,8 @@
 
 Loads the run's ``checkpoint.pt``, plays deterministic test episodes (reset seeds 500,000 onwards, apart from
 the training and evaluation seeds) and splits the outcomes: is the block at its goal, is the gripper at its
-goal, did the block move at all, how close did the gripper come to the block. One block, gripper goal above.
+goal, did the block move at all, how close did the gripper come to the block. One block, with the gripper goal
+above or without one (``env.gripper_goal=none``, where the gripper counts as at its goal).
 """
 
 from __future__ import annotations
@@ -22,19 +23,20 @@ def episode_outcome(agent: Framework, seed: int) -> dict[str, float]:
     """Final distances and movement of one deterministic test episode."""
     env = agent.eval_env
     obs, _ = env.reset(seed=seed)
-    goal, start_block = obs["desired_goal"], obs["achieved_goal"][3:6].copy()
+    # The gripper's position opens the observation; the block's closes the achieved goal (after the gripper's).
+    goal, start_block = obs["desired_goal"], obs["achieved_goal"][-3:].copy()
     closest = np.inf
     for _ in range(agent.horizon):
         obs, _, _, _, info = env.step(agent.test_action(obs))
-        achieved = obs["achieved_goal"]
-        closest = min(closest, float(np.linalg.norm(achieved[0:3] - achieved[3:6])))
-    gripper, block = env.unwrapped.goal_distances(achieved, goal)
+        gripper, block = obs["observation"][0:3], obs["achieved_goal"][-3:]
+        closest = min(closest, float(np.linalg.norm(gripper - block)))
+    gripper_distance = np.linalg.norm(gripper - goal[0:3]) if goal.size == 6 else 0.0
     return {
         "success": float(info["is_success"]),
-        "gripper_distance": float(gripper),
-        "block_distance": float(block),
-        "block_start_distance": float(np.linalg.norm(start_block - goal[3:6])),
-        "block_moved": float(np.linalg.norm(achieved[3:6] - start_block)),
+        "gripper_distance": float(gripper_distance),
+        "block_distance": float(np.linalg.norm(block - goal[-3:])),
+        "block_start_distance": float(np.linalg.norm(start_block - goal[-3:])),
+        "block_moved": float(np.linalg.norm(block - start_block)),
         "closest_approach": closest,
     }
 
@@ -45,8 +47,8 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=50)
     args = parser.parse_args()
     agent, state = trained_agent(args.run_dir)
-    if agent.goal_dim != 6:
-        raise SystemExit("error: this breakdown is for one block with the gripper goal above (goal size 6)")
+    if agent.goal_dim not in (3, 6):
+        raise SystemExit(f"error: this breakdown is for one block (goal size 3 or 6), not goal size {agent.goal_dim}")
     rows = [episode_outcome(agent, FIRST_SEED + i) for i in range(args.episodes)]
     col = {key: np.array([row[key] for row in rows]) for key in rows[0]}
     threshold = agent.eval_env.unwrapped.distance_threshold
