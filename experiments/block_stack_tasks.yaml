@@ -9,6 +9,7 @@ name: block_stack_tasks
 seeds: [1, 2, 3]
 threshold: 0.8
 common:
+  precision: auto           # bf16 on the Xeon these runs used, as one-critic-clip in the screen
   eval_episodes: 20
   n_epochs: 40
   epoch_steps: 5000         # 200,000 env steps

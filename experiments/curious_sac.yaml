@@ -26,6 +26,7 @@ environments:
     n_epochs: 40
     epoch_steps: 5000       # 200,000 env steps (~48 min per run with 4 critics beside a second run)
     eval_episodes: 20
+    precision: fp32
     algorithm.gamma: 0.98
     algorithm.batch_size: 512
     algorithm.updates_per_step: 0.5

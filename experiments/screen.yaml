@@ -10,6 +10,7 @@ name: screen
 seeds: [1, 2, 3]
 threshold: 0.8
 common:
+  precision: auto           # bf16 on the Xeon every run here used; the fp32 configurations say so
   env.n_blocks: 1
   env.gripper_goal: above
   eval_episodes: 20

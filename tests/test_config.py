@@ -17,6 +17,7 @@ ENV_FILES = sorted((CONFIG_DIR / "env").glob("*.yaml"))
 def test_blockstack_brings_its_settings_to_every_plugin(algorithm):
     spec = compose_spec(f"algorithm={algorithm}", "env=BlockStack")
     assert (spec.run.n_epochs * spec.run.epoch_steps, spec.run.eval_episodes) == (200_000, 20)
+    assert spec.run.precision == "fp32"
     hp = spec.algorithm_hp
     assert (hp.gamma, hp.batch_size, hp.updates_per_step, hp.random_eps) == (0.98, 512, 0.5, 0.3)
     assert hp.her_priority == "energy"
@@ -24,8 +25,9 @@ def test_blockstack_brings_its_settings_to_every_plugin(algorithm):
 
 
 def test_the_command_line_wins_over_the_environment():
-    spec = compose_spec("env=BlockStack", "algorithm.gamma=0.9", "n_epochs=3", "eval_episodes=5")
+    spec = compose_spec("env=BlockStack", "algorithm.gamma=0.9", "n_epochs=3", "eval_episodes=5", "precision=bf16")
     assert (spec.algorithm_hp.gamma, spec.run.n_epochs, spec.run.eval_episodes) == (0.9, 3, 5)
+    assert spec.run.precision == "bf16"
 
 
 def test_an_environment_without_settings_keeps_the_run_defaults():

@@ -13,9 +13,10 @@ env:
 n_epochs: 40
 epoch_steps: 5000           # 200,000 env steps
 eval_episodes: 20
+precision: fp32             # seeds 1-3 each ended higher than under bf16 autocast (docs/tuning.md, "Precision")
 algorithm:
   gamma: 0.98               # a 50-step task: 0.95^50 = 0.08 would hide the reward of a late success
   batch_size: 512
-  updates_per_step: 0.5     # 256 samples per env step; ~110 env steps/s on one bf16 core
+  updates_per_step: 0.5     # 256 samples per env step; ~66 env steps/s in fp32 beside a 2nd run (bf16 ~93)
   random_eps: 0.3           # uniformly random rollout actions, as baselines' HER explores
   her_priority: energy      # replay the episodes in which the block moved more often (docs/tuning.md, run E)
