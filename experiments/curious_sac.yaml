@@ -4,7 +4,7 @@
 # critics) did not learn in the budget that two-critic SAC learns in (sac-4critics; experiments/results/RESULTS.md).
 #   python experiments/run_study.py curious_sac --env FetchReach
 #   python experiments/report.py curious_sac
-# BlockStack runs at its default budget (21 runs of ~48 min for the λ screen: several sessions, two at a time;
+# BlockStack runs at its default budget (21 runs of ~1 h for the λ screen: several sessions, two at a time;
 #   python experiments/run_study.py curious_sac --env BlockStack --tracking-uri <store>
 # exports each finished run, so the study grows across machines). AntReach runs its default task at its default
 # budget (0.4 s control period, gear 30: docs/tuning.md), ~30 min per two-critic run beside a second run.
@@ -24,7 +24,7 @@ environments:
     env.n_blocks: 1
     env.gripper_goal: above
     n_epochs: 40
-    epoch_steps: 5000       # 200,000 env steps (~48 min per run with 4 critics beside a second run)
+    epoch_steps: 5000       # 200,000 env steps (~48 min with 4 critics in bf16 beside a second run; fp32 ~1.4×)
     eval_episodes: 20
     precision: fp32
     algorithm.gamma: 0.98
