@@ -1,8 +1,8 @@
 # @package _global_
 # BlockStack (ideas/envs/block_stack.py): the Fetch arm stacks n blocks, the gripper ending above the tower.
-# Choosing env=BlockStack also brings the run settings below; the command line still wins. They are the
-# framework-level keys every plugin declares (ideas/framework.py), so a new plugin inherits them. How they
-# were chosen and what they reach: docs/tuning.md.
+# Choosing env=BlockStack also brings the run settings below; the command line still wins. They are run keys
+# and the framework-level algorithm keys every plugin declares (ideas/framework.py), so a new plugin inherits
+# them. How they were chosen and what they reach: docs/tuning.md.
 env:
   name: BlockStack
   n_blocks: 1
