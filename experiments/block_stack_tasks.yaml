@@ -26,6 +26,7 @@ environments:
   BlockStack:
     seeds_per_configuration:
       two-blocks: [1]       # the stretch target: one seed is what the session's compute allowed
+      push: [1, 2, 3, 4, 5]
 panels:
   "SAC (one critic, clipped TD target) on BlockStack's other tasks": [push, two-blocks]
 reference: push
