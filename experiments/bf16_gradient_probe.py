@@ -34,7 +34,7 @@ def critic_gradient(agent: SAC, batch: Batch, bf16: bool) -> torch.Tensor:
         target = agent.clip_to_return_range(agent.soft_target(batch.rewards, batch.discounts, next_q, next_log_prob))
     params = list(agent.critics.parameters())
     agent.critics.zero_grad()
-    with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+    with torch.autocast(agent.device.type, dtype=torch.bfloat16, enabled=bf16):
         q = agent.critics(batch.inputs, batch.actions)
     (q.float() - target).pow(2).mean().backward()
     return flat_grad(params)
@@ -45,7 +45,7 @@ def actor_gradient(agent: SAC, batch: Batch, bf16: bool) -> torch.Tensor:
     params = list(agent.actor.parameters())
     agent.actor.zero_grad()
     torch.manual_seed(0)
-    with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+    with torch.autocast(agent.device.type, dtype=torch.bfloat16, enabled=bf16):
         actions, log_prob = agent.actor(batch.inputs)
         q = agent.critics(batch.inputs, actions).min(0).values
     (agent.temperature.alpha.detach() * log_prob.float() - q.float()).mean().backward()

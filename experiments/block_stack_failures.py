@@ -25,21 +25,21 @@ def episode_outcome(agent: Framework, seed: int) -> dict[str, np.ndarray]:
     env = agent.eval_env
     n = env.unwrapped.n_blocks
     obs, _ = env.reset(seed=seed)
-    # The gripper's position opens the observation; the blocks' close the achieved goal (after the gripper's).
-    goal = obs["desired_goal"]
-    block_goals, start = goal[-3 * n :].reshape(n, 3), obs["achieved_goal"][-3 * n :].reshape(n, 3).copy()
+    goal, start = obs["desired_goal"], obs["achieved_goal"].copy()
     closest = np.full(n, np.inf)
     for _ in range(agent.horizon):
         obs, _, _, _, info = env.step(agent.test_action(obs))
-        gripper, blocks = obs["observation"][0:3], obs["achieved_goal"][-3 * n :].reshape(n, 3)
-        closest = np.minimum(closest, np.linalg.norm(blocks - gripper, axis=1))
-    gripper_distance = np.linalg.norm(gripper - goal[0:3]) if goal.size > 3 * n else 0.0
+        # The gripper's position opens the observation; the blocks' close the achieved goal.
+        blocks = obs["achieved_goal"][-3 * n :].reshape(n, 3)
+        closest = np.minimum(closest, np.linalg.norm(blocks - obs["observation"][0:3], axis=1))
+    # The env's own per-component distances (the gripper's first when it has a goal), as its success uses them.
+    end, begin = env.unwrapped.goal_distances(obs["achieved_goal"], goal), env.unwrapped.goal_distances(start, goal)
     return {
         "success": np.array(float(info["is_success"])),
-        "gripper_distance": np.array(gripper_distance),
-        "block_distance": np.linalg.norm(blocks - block_goals, axis=1),
-        "block_start_distance": np.linalg.norm(start - block_goals, axis=1),
-        "block_moved": np.linalg.norm(blocks - start, axis=1),
+        "gripper_distance": np.array(end[0] if end.size > n else 0.0),
+        "block_distance": end[-n:],
+        "block_start_distance": begin[-n:],
+        "block_moved": env.unwrapped.goal_distances(obs["achieved_goal"], start)[-n:],
         "closest_approach": closest,
     }
 
