@@ -4,7 +4,7 @@
 # critics) did not learn in the budget that two-critic SAC learns in (sac-4critics; experiments/results/RESULTS.md).
 #   python experiments/run_study.py curious_sac --env FetchReach
 #   python experiments/report.py curious_sac
-# BlockStack runs at its default budget (21 runs of ~1 h for the λ screen: several sessions, two at a time;
+# BlockStack runs at its default budget (24 runs of ~1 h for the λ screen: several sessions, two at a time;
 #   python experiments/run_study.py curious_sac --env BlockStack --tracking-uri <store>
 # exports each finished run, so the study grows across machines). AntReach runs its default task at its default
 # budget (0.4 s control period, gear 30: docs/tuning.md), ~30 min per two-critic run beside a second run.
@@ -33,7 +33,8 @@ environments:
     algorithm.random_eps: 0.3
     algorithm.her_priority: energy
     algorithm.n_step: 1
-    configurations: [sac, eq10-lam0.05, eq10-lam0.2, eq10-lam0.5, eq11-lam0.05, eq11-lam0.2, eq11-lam0.5]
+    # eq10-lam0.1 is variance_sac's own defaults (four critics, eq. 10, λ 0.1): issue 13's variance_sac row
+    configurations: [sac, eq10-lam0.05, eq10-lam0.1, eq10-lam0.2, eq10-lam0.5, eq11-lam0.05, eq11-lam0.2, eq11-lam0.5]
     seeds: [1, 2, 3]        # the λ screen; then seeds: [1, 2, 3, 4, 5] for sac and the best λ of each target,
                             # seeds_per_configuration keeping the others at [1, 2, 3]
   AntReach:                 # the default task and budget, with the settings of ideas/conf/env/AntReach.yaml pinned

@@ -25,7 +25,7 @@ environments:
     seeds_per_configuration:
       one-critic: [1]   # its Q-values diverged above the largest possible return (0): not worth two more seeds
       one-critic-clip: [1, 2, 3, 4, 5]  # the best configuration: two more seeds for the README's row
-      fp32: [1, 2, 3]             # precision: seed 3 stopped at 155,000 in session 7 and was resumed
+      fp32: [1, 2, 3, 4, 5]       # the defaults since session 8; seed 3 stopped at 155,000 in session 7 and was resumed
       one-critic-clip-fp32: [1, 3]  # seeds 1 and 3 against one-critic-clip's bf16 runs of the same seeds
 panels:
   "SAC and variance SAC on BlockStack (default task)": [uniform, energy, energy-3step, variance_sac, one-critic, one-critic-clip, fp32, one-critic-clip-fp32]
