@@ -1,10 +1,12 @@
 # The study of "Curious Learning with Multiple Soft Actor-Critics": SAC against variance-driven SAC,
 # λ ∈ {0.05, 0.1, 0.2, 0.5}, both TD targets (eq. 10 and eq. 11), five seeds. Four critics each (the paper's
-# number) on FetchReach and BlockStack; two on AntReach, where SAC with four (the minimum of four target
-# critics) did not learn in the budget that two-critic SAC learns in (sac-4critics; experiments/results/RESULTS.md).
+# number) on FetchReach; two on BlockStack and AntReach, where the minimum of four target critics did not learn
+# in the budget that two learn in (sac-4critics on AntReach, eq10-lam0.1-4critics on BlockStack;
+# experiments/results/RESULTS.md).
 #   python experiments/run_study.py curious_sac --env FetchReach
 #   python experiments/report.py curious_sac
-# BlockStack runs at its default budget (24 runs of ~1 h for the λ screen: several sessions, two at a time;
+# BlockStack runs at its default budget (24 runs of ~1 h for the λ screen with two critics in fp32: several
+# sessions, two at a time;
 #   python experiments/run_study.py curious_sac --env BlockStack --tracking-uri <store>
 # exports each finished run, so the study grows across machines). AntReach runs its default task at its default
 # budget (0.4 s control period, gear 30: docs/tuning.md), ~30 min per two-critic run beside a second run.
@@ -20,11 +22,11 @@ environments:
     configurations: [sac, eq10-lam0.05, eq10-lam0.1, eq10-lam0.2, eq10-lam0.5,
                      eq11-lam0.05, eq11-lam0.1, eq11-lam0.2, eq11-lam0.5]
   BlockStack:               # the default task and budget, with the settings of ideas/conf/env/BlockStack.yaml pinned
-    algorithm.n_critics: 4
+    algorithm.n_critics: 2
     env.n_blocks: 1
     env.gripper_goal: above
     n_epochs: 40
-    epoch_steps: 5000       # 200,000 env steps (~48 min with 4 critics in bf16 beside a second run; fp32 ~1.4×)
+    epoch_steps: 5000       # 200,000 env steps (fp32 beside a second run: ~1 h with 2 critics, ~1.6 h with 4)
     eval_episodes: 20
     precision: fp32
     algorithm.gamma: 0.98
@@ -33,10 +35,13 @@ environments:
     algorithm.random_eps: 0.3
     algorithm.her_priority: energy
     algorithm.n_step: 1
-    # eq10-lam0.1 is variance_sac's own defaults (four critics, eq. 10, λ 0.1): issue 13's variance_sac row
-    configurations: [sac, eq10-lam0.05, eq10-lam0.1, eq10-lam0.2, eq10-lam0.5, eq11-lam0.05, eq11-lam0.2, eq11-lam0.5]
+    # eq10-lam0.1-4critics: variance_sac's own defaults (four critics, eq. 10, λ 0.1), one seed to show they miss
+    configurations: [sac, eq10-lam0.05, eq10-lam0.1, eq10-lam0.2, eq10-lam0.5, eq11-lam0.05, eq11-lam0.2, eq11-lam0.5,
+                     eq10-lam0.1-4critics]
     seeds: [1, 2, 3]        # the λ screen; then seeds: [1, 2, 3, 4, 5] for sac and the best λ of each target,
                             # seeds_per_configuration keeping the others at [1, 2, 3]
+    seeds_per_configuration:
+      eq10-lam0.1-4critics: [1]  # 0.20 at 200,000 (held out 0.10), the block moved in 2 % of episodes
   AntReach:                 # the default task and budget, with the settings of ideas/conf/env/AntReach.yaml pinned
     algorithm.n_critics: 2
     env.goal_range: 6.5
@@ -68,6 +73,7 @@ configurations:
   sac-4critics:   {algorithm: sac, algorithm.n_critics: 4}
   eq10-lam0.05:   {algorithm: variance_sac, algorithm.target: eq10, algorithm.lam: 0.05}
   eq10-lam0.1:    {algorithm: variance_sac, algorithm.target: eq10, algorithm.lam: 0.1}
+  eq10-lam0.1-4critics: {algorithm: variance_sac, algorithm.target: eq10, algorithm.lam: 0.1, algorithm.n_critics: 4}
   eq10-lam0.2:    {algorithm: variance_sac, algorithm.target: eq10, algorithm.lam: 0.2}
   eq10-lam0.5:    {algorithm: variance_sac, algorithm.target: eq10, algorithm.lam: 0.5}
   eq11-lam0.05:   {algorithm: variance_sac, algorithm.target: eq11, algorithm.lam: 0.05}
