@@ -12,6 +12,7 @@
 # budget (0.4 s control period, gear 30: docs/tuning.md), ~30 min per two-critic run beside a second run.
 name: curious_sac
 seeds: [1, 2, 3, 4, 5]
+reuses: [screen]            # its BlockStack fp32 runs of the defaults are this study's sac there (same settings)
 threshold: 0.8              # the report's "env steps to 0.8 test success" (the hard tasks' target)
 environments:
   FetchReach:
@@ -41,6 +42,7 @@ environments:
     seeds: [1, 2, 3]        # the λ screen; then seeds: [1, 2, 3, 4, 5] for sac and the best λ of each target,
                             # seeds_per_configuration keeping the others at [1, 2, 3]
     seeds_per_configuration:
+      sac: [1, 2, 3, 4, 5]       # the screen study's fp32 runs of the defaults (reuses)
       eq10-lam0.1-4critics: [1]  # 0.20 at 200,000 (held out 0.10), the block moved in 2 % of episodes
   AntReach:                 # the default task and budget, with the settings of ideas/conf/env/AntReach.yaml pinned
     algorithm.n_critics: 2

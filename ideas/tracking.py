@@ -102,7 +102,7 @@ class MlflowTracker:
             mlflow.set_experiment(experiment)
             self.run_id = mlflow.start_run(tags=dict(tags)).info.run_id
         try:
-            mlflow.log_params({k: _param_text(v) for k, v in params.items()})
+            mlflow.log_params({k: param_text(v) for k, v in params.items()})
         except BaseException:
             self.end("FAILED")
             raise
@@ -295,7 +295,8 @@ def mark_run_failed(tracking_uri: str, run_id: str, reason: str) -> None:
     client.set_terminated(run_id, status="FAILED")
 
 
-def _param_text(value: Any) -> str:
+def param_text(value: Any) -> str:
+    """A setting as the run logs it: ``[256,256]`` for a sequence (as typed on the command line), else ``str``."""
     if isinstance(value, list | tuple):
         return "[" + ",".join(str(v) for v in value) + "]"
     return str(value)

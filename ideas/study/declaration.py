@@ -38,6 +38,8 @@ class Study:
         configurations: configuration label -> overrides (``algorithm``, ``algorithm.lam``, ...).
         panels: figure panel title -> the configurations it shows (empty: one panel with all of them).
         reference: the configuration every other one is compared with (the report's verdicts).
+        reuses: other studies whose finished runs count for this one where they ran with every setting this
+            study would run with (``ideas/study/reuse.py``), so the same run is not paid for twice.
     """
 
     name: str
@@ -48,6 +50,7 @@ class Study:
     configurations: dict[str, dict[str, Any]]
     panels: dict[str, tuple[str, ...]] = field(default_factory=dict)
     reference: str = ""
+    reuses: tuple[str, ...] = ()
 
     def seeds_for(self, env: str, config: str | None = None) -> tuple[int, ...]:
         """The seeds asked for on ``env`` (of ``config``, if it has its own)."""
@@ -67,6 +70,10 @@ class Study:
             | self.environments[env].overrides
             | self.configurations[config]
         )
+
+    def override_args(self, env: str, config: str) -> list[str]:
+        """``overrides(env, config)`` as command-line arguments (``key=value``)."""
+        return [f"{k}={_text(v)}" for k, v in self.overrides(env, config).items()]
 
 
 def load_study(path: Path) -> Study:
@@ -97,6 +104,9 @@ def load_study(path: Path) -> Study:
     reference = str(raw.get("reference", next(iter(configurations))))
     if reference not in configurations:
         raise ConfigError(f"study {path}: 'reference' names unknown configuration '{reference}'")
+    reuses = raw.get("reuses") or []
+    if not (isinstance(reuses, list) and all(isinstance(n, str) and n != raw["name"] for n in reuses)):
+        raise ConfigError(f"study {path}: 'reuses' must list the names of other studies")
     return Study(
         name=str(raw["name"]),
         seeds=tuple(seeds),
@@ -106,6 +116,7 @@ def load_study(path: Path) -> Study:
         configurations=configurations,
         panels=panels,
         reference=reference,
+        reuses=tuple(reuses),
     )
 
 
@@ -153,6 +164,14 @@ def matches(params: dict[str, str], overrides: dict[str, Any]) -> bool:
         if param_key not in params or not _same(params[param_key], value):
             return False
     return True
+
+
+def _text(value: Any) -> str:
+    if isinstance(value, bool):
+        return str(value).lower()
+    if isinstance(value, list | tuple):
+        return "[" + ",".join(_text(v) for v in value) + "]"
+    return str(value)
 
 
 def _same(param: str, value: Any) -> bool:

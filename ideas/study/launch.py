@@ -6,17 +6,19 @@ import subprocess
 import sys
 import time
 from pathlib import Path
-from typing import Any
 
 from ideas.study.declaration import Study, matches
-from ideas.study.records import RunRecord, export_finished, study_runs
+from ideas.study.records import RunRecord, export_finished
+from ideas.study.reuse import ran_with, runs_with_reused, settings
 
 
 def runs_of(runs: list[RunRecord], study: Study, env: str, config: str) -> dict[int, RunRecord]:
-    """Seed -> run for the finished runs of ``config`` on ``env`` (the latest one if a seed ran twice).
+    """Seed -> run for the finished runs of ``config`` on ``env`` (the latest one if a seed ran twice; the study's
+    own before a reused one).
 
     A run that also matches a configuration with more overrides belongs to that one: ``sac`` with
-    ``algorithm.n_critics: 1`` added is another configuration, not another run of ``sac``.
+    ``algorithm.n_critics: 1`` added is another configuration, not another run of ``sac``. A run of a study
+    this one reuses counts only if it ran with every setting ``config`` resolves to (``ideas/study/reuse.py``).
     """
     overrides = study.overrides(env, config)
     seeds = study.seeds_for(env, config)
@@ -26,11 +28,15 @@ def runs_of(runs: list[RunRecord], study: Study, env: str, config: str) -> dict[
         if len(other) > len(overrides)
     ]
     found: dict[int, RunRecord] = {}
-    for run in sorted(runs, key=lambda r: r.start_time):
-        seed = int(run.params["seed"])
-        claimed = any(matches(run.params, other) for other in more_specific)
-        if seed in seeds and matches(run.params, overrides) and not claimed:
-            found[seed] = run
+    for run in sorted(runs, key=lambda r: (r.experiment == study.name, r.start_time)):  # own runs win
+        if int(run.params["seed"]) not in seeds:
+            continue
+        if run.experiment != study.name:
+            belongs = ran_with(run.params, settings(study, env, config))
+        else:
+            belongs = matches(run.params, overrides) and not any(matches(run.params, o) for o in more_specific)
+        if belongs:
+            found[int(run.params["seed"])] = run
     return found
 
 
@@ -38,8 +44,8 @@ def plan(
     study: Study, envs: list[str], tracking_uri: str, exports: Path | None = None
 ) -> list[tuple[str, str, list[int]]]:
     """(environment, configuration, seeds still to run) for every pair with unfinished seeds; a run that is
-    FINISHED in the store or exported to ``exports`` is done."""
-    runs = study_runs(study.name, tracking_uri, exports)
+    FINISHED in the store or exported to ``exports``, or a reused study's run with the same settings, is done."""
+    runs = runs_with_reused(study, tracking_uri, exports)
     todo = []
     for env in envs:
         for config in study.configurations_for(env):
@@ -56,13 +62,12 @@ def multirun_command(
     """The ``python -m ideas.train -m ...`` command line (the package's entry point, so an installed package
     needs no checkout) that runs ``seeds`` of ``config`` on ``env``; ``hydra_args`` are added to it, e.g.
     ``hydra/launcher=submitit_slurm`` and that launcher's settings, to run the seeds as cluster jobs."""
-    overrides = [f"{k}={_text(v)}" for k, v in study.overrides(env, config).items()]
     return [
         sys.executable,
         "-m",
         "ideas.train",
         "-m",
-        *overrides,
+        *study.override_args(env, config),
         f"mlflow.tracking_uri={tracking_uri}",
         "seed=" + ",".join(str(s) for s in seeds),
         *hydra_args,
@@ -102,11 +107,3 @@ def run(
                     written = export_finished(study.name, tracking_uri, exports)
                     print(f"exported {len(written)} finished run(s) to {exports}", flush=True)
     return failures
-
-
-def _text(value: Any) -> str:
-    if isinstance(value, bool):
-        return str(value).lower()
-    if isinstance(value, list | tuple):
-        return "[" + ",".join(_text(v) for v in value) + "]"
-    return str(value)

@@ -10,12 +10,14 @@ import numpy as np
 
 from ideas.study.declaration import Study
 from ideas.study.launch import runs_of
-from ideas.study.records import RunRecord, study_runs
+from ideas.study.records import RunRecord
+from ideas.study.reuse import runs_with_reused
 from ideas.study.statistics import bootstrap_interval, difference_interval, iqm, mean_band, steps_to_threshold
 
 METRIC = "test/success_rate"
 # Fewer seeds than this on either side: the effect is shown, but no verdict is drawn from its interval.
 VERDICT_MIN_SEEDS = 3
+BOOTSTRAP_SEED = 0  # every interval draws its resamples from a generator seeded with this
 # The curiosity bonus's traces (variance_sac's train() logs them): eq. (9)'s Var_min, Var_max and the batch mean of S.
 BONUS_METRICS = {"train/var_min": "Var_min", "train/var_max": "Var_max", "train/curiosity_S": "mean S (eq. 9)"}
 REPORT_TAG = "ideas.study.report"
@@ -90,7 +92,7 @@ def colours(study: Study) -> dict[str, Any]:
     return {label: cmap(i) for i, label in enumerate(study.configurations)}
 
 
-def plot_curves(study: Study, env: str, results: dict[str, ConfigResult], path: Path, rng: np.random.Generator) -> Path:
+def plot_curves(study: Study, env: str, results: dict[str, ConfigResult], path: Path) -> Path:
     """Test success vs env steps: mean over seeds with its 95% bootstrap band, per configuration.
 
     One panel per entry of ``study.panels`` that shows a configuration no earlier panel showed (one panel with
@@ -115,7 +117,7 @@ def plot_curves(study: Study, env: str, results: dict[str, ConfigResult], path: 
     for ax, (title, labels) in zip(axes[0], panels.items(), strict=True):
         for label in labels:
             result = results[label]
-            mean, low, high = mean_band(result.curves, rng)
+            mean, low, high = mean_band(result.curves, _generator())
             ax.plot(result.steps, mean, color=palette[label], label=f"{label} (n={len(result.seeds)})", linewidth=1.8)
             ax.fill_between(result.steps, low, high, color=palette[label], alpha=0.15, linewidth=0)
         ax.axhline(study.threshold, color="grey", linestyle=":", linewidth=1)
@@ -132,7 +134,7 @@ def plot_curves(study: Study, env: str, results: dict[str, ConfigResult], path: 
     return path
 
 
-def summary_table(study: Study, env: str, results: dict[str, ConfigResult], rng: np.random.Generator) -> str:
+def summary_table(study: Study, env: str, results: dict[str, ConfigResult]) -> str:
     """Markdown table per configuration, each an IQM [95% CI] over seeds: final success, success averaged over
     all evaluations, env steps to the threshold (seeds that never reached it censored at the budget and the
     value marked ≥), and how many seeds reached it."""
@@ -151,16 +153,16 @@ def summary_table(study: Study, env: str, results: dict[str, ConfigResult], rng:
         if result is None:
             lines.append(f"| {label} | {seeds} | – | – | – | – |")
             continue
-        final = _iqm_with_interval(result.final, rng, "{:.2f}")
-        mean_success = _iqm_with_interval(result.mean_success, rng, "{:.2f}")
+        final = _iqm_with_interval(result.final, "{:.2f}")
+        mean_success = _iqm_with_interval(result.mean_success, "{:.2f}")
         to_threshold, censored = result.censored_steps_to(t)
-        steps = ("≥ " if censored else "") + _iqm_with_interval(to_threshold, rng, "{:,.0f}")
+        steps = ("≥ " if censored else "") + _iqm_with_interval(to_threshold, "{:,.0f}")
         reached = n_found - censored
         lines.append(f"| {label} | {seeds} | {final} | {mean_success} | {steps} | {reached}/{n_found} |")
     return "\n".join(lines)
 
 
-def comparison_table(study: Study, env: str, results: dict[str, ConfigResult], rng: np.random.Generator) -> str:
+def comparison_table(study: Study, env: str, results: dict[str, ConfigResult]) -> str:
     """Markdown table of each configuration against the study's reference: the effect on final success and on
     success averaged over all evaluations (difference of IQMs, 95% bootstrap interval over both groups' seeds)
     and a verdict from the final success's interval: better or worse when it excludes 0, else within noise (none
@@ -176,8 +178,8 @@ def comparison_table(study: Study, env: str, results: dict[str, ConfigResult], r
     for label, result in results.items():
         if label == study.reference:
             continue
-        final, (low, high) = _effect(result.final, ref.final, rng)
-        area, area_interval = _effect(result.mean_success, ref.mean_success, rng)
+        final, (low, high) = _effect(result.final, ref.final)
+        area, area_interval = _effect(result.mean_success, ref.mean_success)
         verdict = "better" if low > 0 else "worse" if high < 0 else "within noise"
         if min(len(result.seeds), len(ref.seeds)) < VERDICT_MIN_SEEDS:
             verdict = f"– (fewer than {VERDICT_MIN_SEEDS} seeds)"
@@ -188,8 +190,8 @@ def comparison_table(study: Study, env: str, results: dict[str, ConfigResult], r
     return "\n".join(lines)
 
 
-def _effect(values: np.ndarray, reference: np.ndarray, rng: np.random.Generator) -> tuple[float, tuple[float, float]]:
-    return iqm(values) - iqm(reference), difference_interval(values, reference, iqm, rng)
+def _effect(values: np.ndarray, reference: np.ndarray) -> tuple[float, tuple[float, float]]:
+    return iqm(values) - iqm(reference), difference_interval(values, reference, iqm, _generator())
 
 
 def bonus_traces(study: Study, env: str, runs: list[RunRecord]) -> dict[str, dict[str, ConfigResult]]:
@@ -235,8 +237,14 @@ def plot_bonus_traces(study: Study, env: str, traces: dict[str, dict[str, Config
     return path
 
 
-def _iqm_with_interval(values: np.ndarray, rng: np.random.Generator, fmt: str) -> str:
-    low, high = bootstrap_interval(values, iqm, rng)
+def _generator() -> np.random.Generator:
+    """A fresh generator for each interval: a number in the report changes only when its own runs change, not
+    when another configuration or environment gains runs."""
+    return np.random.default_rng(BOOTSTRAP_SEED)
+
+
+def _iqm_with_interval(values: np.ndarray, fmt: str) -> str:
+    low, high = bootstrap_interval(values, iqm, _generator())
     return f"{fmt.format(iqm(values))} [{fmt.format(low)}, {fmt.format(high)}]"
 
 
@@ -250,11 +258,10 @@ def write_report(
     """Write ``<env>_learning_curves.png`` per environment and ``tables.md`` to ``out_dir``; log them to MLflow.
 
     The runs are the finished ones of the live store at ``tracking_uri`` (None: none) together with the
-    exports in ``exports``. Returns the path of the tables file.
+    exports in ``exports``, and those of the studies it reuses. Returns the path of the tables file.
     """
     out_dir.mkdir(parents=True, exist_ok=True)
-    rng = np.random.default_rng(0)
-    runs = study_runs(study.name, tracking_uri, exports)
+    runs = runs_with_reused(study, tracking_uri, exports)
     sections = [f"# {study.name}: results\n"]
     figures = []
     for env in study.environments:
@@ -267,11 +274,14 @@ def write_report(
         if not results:
             sections.append("No finished runs.\n")
             continue
-        figure = plot_curves(study, env, results, out_dir / f"{env}_learning_curves.png", rng)
+        reused = reused_runs(study, env, runs)
+        if reused:
+            sections.append(f"Runs of other studies with the same settings (`reuses`): {reused}.\n")
+        figure = plot_curves(study, env, results, out_dir / f"{env}_learning_curves.png")
         figures.append(figure)
-        sections += [f"![{env}]({figure.name})\n", summary_table(study, env, results, rng) + "\n"]
+        sections += [f"![{env}]({figure.name})\n", summary_table(study, env, results) + "\n"]
         if len(results) > 1:
-            sections.append(f"Against {study.reference}:\n\n" + comparison_table(study, env, results, rng) + "\n")
+            sections.append(f"Against {study.reference}:\n\n" + comparison_table(study, env, results) + "\n")
         traces = bonus_traces(study, env, runs)
         if traces:
             figure = plot_bonus_traces(study, env, traces, out_dir / f"{env}_curiosity_bonus.png")
@@ -282,6 +292,18 @@ def write_report(
     if log_to_mlflow and tracking_uri is not None:
         _log_report(study, tracking_uri, [tables, *figures])
     return tables
+
+
+def reused_runs(study: Study, env: str, runs: list[RunRecord]) -> str:
+    """Which seeds of which configuration on ``env`` are another study's runs, e.g. ``sac seeds 1, 2 (screen)``."""
+    parts = []
+    for label in study.configurations_for(env):
+        by_study: dict[str, list[int]] = {}
+        for seed, run in sorted(runs_of(runs, study, env, label).items()):
+            if run.experiment != study.name:
+                by_study.setdefault(run.experiment, []).append(seed)
+        parts += [f"{label} seeds {', '.join(map(str, seeds))} ({other})" for other, seeds in by_study.items()]
+    return "; ".join(parts)
 
 
 def _log_report(study: Study, tracking_uri: str, paths: list[Path]) -> None:

@@ -10,9 +10,11 @@ from PIL import Image
 
 from ideas.hyperparameters import ConfigError
 from ideas.study.declaration import load_study, matches
-from ideas.study.launch import plan
+from ideas.study.launch import plan, runs_of
 from ideas.study.records import RunRecord, export_finished, read_exports, study_runs
-from ideas.study.report import collect, write_report
+from ideas.study.report import collect, summary_table, write_report
+from ideas.study.reuse import runs_with_reused, settings
+from ideas.tracking import param_text
 
 STEPS = [100, 200, 300, 400]
 STUDY = {
@@ -251,3 +253,54 @@ def test_committed_tables_are_what_the_committed_exports_rebuild(name, tmp_path)
     study = load_study(experiments / f"{name}.yaml")
     rebuilt = write_report(study, None, tmp_path, log_to_mlflow=False, exports=results / "runs")
     assert rebuilt.read_text() == (results / "tables.md").read_text()
+
+
+def test_a_reused_studys_run_counts_only_if_it_ran_with_every_setting(tmp_path):
+    """A run of a study named in `reuses` is done for this one when its whole logged config is what this study
+    would run; one that changed a setting this study leaves at its default, or predates a setting, is not; and
+    the study's own run of a seed wins over a reused one."""
+    study_file = tmp_path / "synthetic.yaml"
+    study_file.write_text(yaml.safe_dump(dict(STUDY, reuses=["other"])))
+    study = load_study(study_file)
+    same = settings(study, "FetchReach", "fast")
+    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    mlflow.set_tracking_uri(uri)
+    runs = [
+        ("synthetic", 2, PARAMS | {"algorithm.name": "sac"}, 0.0),  # its own seed 2, older than the reused one
+        ("other", 1, same, 1.0),
+        ("other", 2, same, 1.0),
+        ("other", 3, same | {"algorithm.hidden": [64, 64]}, 1.0),  # another study's width screen
+        ("other", 3, {k: v for k, v in same.items() if k != "algorithm.n_step"}, 1.0),  # before n_step existed
+    ]
+    for experiment, seed, params, success in runs:
+        mlflow.set_experiment(experiment)
+        with mlflow.start_run():
+            mlflow.log_params({k: param_text(v) for k, v in params.items()} | {"seed": seed})
+            for step in STEPS:
+                mlflow.log_metric("test/success_rate", success, step=step)
+    found = runs_of(runs_with_reused(study, uri, None), study, "FetchReach", "fast")
+    assert {seed: run.experiment for seed, run in found.items()} == {1: "other", 2: "synthetic"}
+    assert ("FetchReach", "fast", [3]) in plan(study, ["FetchReach"], uri)
+    export_finished("other", uri, tmp_path / "results" / "other" / "runs")  # a fresh clone reads the exports
+    exports = tmp_path / "results" / "synthetic" / "runs"
+    export_finished("synthetic", uri, exports)
+    (tmp_path / "mlflow.db").rename(tmp_path / "elsewhere.db")
+    tables = write_report(study, None, tmp_path / "report", log_to_mlflow=False, exports=exports).read_text()
+    assert "fast seeds 1 (other)" in tables
+    assert ("FetchReach", "fast", [3]) in plan(study, ["FetchReach"], f"sqlite:///{tmp_path / 'no.db'}", exports)
+
+
+def test_a_study_cannot_reuse_itself(tmp_path):
+    path = tmp_path / "synthetic.yaml"
+    path.write_text(yaml.safe_dump(dict(STUDY, reuses=["synthetic"])))
+    with pytest.raises(ConfigError, match="'reuses' must list the names of other studies"):
+        load_study(path)
+
+
+def test_a_configurations_numbers_do_not_move_when_another_configuration_gains_runs(store):
+    """Each interval has its own resamples: `slow`'s row is the same with or without `fast`'s runs above it."""
+    study, uri, _ = store
+    results = collect(study, "FetchReach", study_runs("synthetic", uri, None))
+    alone = summary_table(study, "FetchReach", {"slow": results["slow"]}).splitlines()[3]
+    assert alone.startswith("| slow | 2/3 ⚠ incomplete | ")
+    assert alone == summary_table(study, "FetchReach", results).splitlines()[3]
