@@ -29,14 +29,15 @@ def runs_of(runs: list[RunRecord], study: Study, env: str, config: str) -> dict[
     ]
     found: dict[int, RunRecord] = {}
     for run in sorted(runs, key=lambda r: (r.experiment == study.name, r.start_time)):  # own runs win
-        if int(run.params["seed"]) not in seeds:
+        seed = int(run.params["seed"])
+        if seed not in seeds:
             continue
         if run.experiment != study.name:
             belongs = ran_with(run.params, settings(study, env, config))
         else:
             belongs = matches(run.params, overrides) and not any(matches(run.params, o) for o in more_specific)
         if belongs:
-            found[int(run.params["seed"])] = run
+            found[seed] = run
     return found
 
 
