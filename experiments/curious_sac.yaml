@@ -63,8 +63,8 @@ environments:
     algorithm.random_eps: 0.0
     algorithm.her_priority: uniform
     algorithm.n_step: 1
-    # eq10-lam0.2 until BlockStack's λ screen names the better configuration; sac-4critics: the paper's four
-    configurations: [sac, eq10-lam0.2, sac-4critics]
+    # eq10-lam0.2 first; eq11-lam0.2, BlockStack's best at five seeds (IQM 0.82); sac-4critics: the paper's four
+    configurations: [sac, eq10-lam0.2, eq11-lam0.2, sac-4critics]
     seeds: [1, 2, 3, 4, 5]
     seeds_per_configuration:
       sac-4critics: [1, 2]  # enough to show four critics miss the budget (0.10, 0.25 against two's 0.85-1.00)
