@@ -36,7 +36,7 @@ environments:
     algorithm.random_eps: 0.3
     algorithm.her_priority: energy
     algorithm.n_step: 1
-    # eq10-lam0.1-4critics: variance_sac's own defaults (four critics, eq. 10, λ 0.1), one seed to show they miss
+    # eq10-lam0.1-4critics: the paper's settings (four critics, eq. 10, λ 0.1), one seed to show they miss
     configurations: [sac, eq10-lam0.05, eq10-lam0.1, eq10-lam0.2, eq10-lam0.5, eq11-lam0.05, eq11-lam0.2, eq11-lam0.5,
                      eq10-lam0.1-4critics]
     seeds: [1, 2, 3]        # the λ screen; then seeds: [1, 2, 3, 4, 5] for sac and the best λ of each target,

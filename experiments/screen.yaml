@@ -34,7 +34,9 @@ configurations:
   uniform:        {algorithm: sac, algorithm.her_priority: uniform, algorithm.n_step: 1}
   energy:         {algorithm: sac, algorithm.her_priority: energy, algorithm.n_step: 1, n_epochs: 40}
   energy-3step:   {algorithm: sac, algorithm.her_priority: energy, algorithm.n_step: 3, n_epochs: 40}
-  variance_sac:   {algorithm: variance_sac, algorithm.her_priority: energy, algorithm.n_step: 1, n_epochs: 40}
+  # variance_sac's defaults when it ran (the paper's: four critics, eq. 10, λ 0.1), pinned since they changed
+  variance_sac:   {algorithm: variance_sac, algorithm.her_priority: energy, algorithm.n_step: 1, n_epochs: 40,
+                   algorithm.n_critics: 4, algorithm.target: eq10, algorithm.lam: 0.1}
   # no minimum over target critics: Scilab-RL's tuned SAC + HER configurations for FetchPush / PickAndPlace use
   # one critic, and on AntReach the minimum of four critics learned far later than that of two
   one-critic:     {algorithm: sac, algorithm.her_priority: energy, algorithm.n_step: 1, n_epochs: 40, algorithm.n_critics: 1}

@@ -129,7 +129,7 @@ def test_help_shows_the_keys_of_the_chosen_plugin_and_env_as_declared(tmp_path):
     result = run_train(tmp_path, "algorithm=variance_sac", "env=BlockStack", "--help")
     assert result.returncode == 0
     lines = result.stdout.splitlines()
-    assert "  algorithm.lam=0.1  (a float in [0, 1]) λ, weight of the curiosity bonus S against the reward" in lines
+    assert "  algorithm.lam=0.2  (a float in [0, 1]) λ, weight of the curiosity bonus S against the reward" in lines
     assert "  algorithm.gamma=0.98  (a float in (0, 1)) discount factor γ" in lines  # BlockStack's setting
     assert any(line.startswith("  env.gripper_goal=above  (one of above | none)") for line in lines)
     assert "  checkpoint.buffer=true  (a boolean (true|false))" in " ".join(lines)

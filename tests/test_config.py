@@ -6,6 +6,7 @@ import dataclasses
 import pytest
 import yaml
 
+from ideas import algorithms
 from ideas.config import CONFIG_DIR
 from ideas.framework import FrameworkHyperparameters
 from tests.conftest import compose_spec
@@ -21,7 +22,7 @@ def test_blockstack_brings_its_settings_to_every_plugin(algorithm):
     hp = spec.algorithm_hp
     assert (hp.gamma, hp.batch_size, hp.updates_per_step, hp.random_eps) == (0.98, 512, 0.5, 0.3)
     assert hp.her_priority == "energy"
-    assert hp.n_critics == (4 if algorithm == "variance_sac" else 2)  # the plugin's own settings stay its own
+    assert hp.n_critics == algorithms.load(algorithm, None).Hyperparameters().n_critics  # the plugin's own
 
 
 def test_the_command_line_wins_over_the_environment():

@@ -1,6 +1,6 @@
 """End-to-end learning on FetchReach with the default hyperparameters: 5 epochs of 1,000 env steps, seeds 1-3.
 
-The six runs (sac, and variance_sac with λ = 0.2, three seeds each) share one pool of two processes (one
+The six runs (sac, and variance_sac: two critics, eq. 11, λ 0.2; three seeds each) share one pool of two processes (one
 torch thread each, one per core); each check is the final epoch's test success rate (deterministic policy,
 ``is_success`` at the final step) read back from MLflow.
 """
@@ -20,7 +20,7 @@ SEEDS = (1, 2, 3)
 PARALLEL = 2
 CONFIGURATIONS = {
     "sac": ("algorithm=sac",),
-    "variance_sac": ("algorithm=variance_sac", "algorithm.lam=0.2"),
+    "variance_sac": ("algorithm=variance_sac",),
 }
 
 

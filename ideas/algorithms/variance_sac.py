@@ -28,11 +28,16 @@ EPS = 1e-8
 
 @dataclass(frozen=True)
 class VarianceSACHyperparameters(SACHyperparameters):
-    """SAC's hyperparameters plus the curiosity bonus; four critics by default, as in the paper."""
+    """SAC's hyperparameters plus the curiosity bonus.
 
-    n_critics: int = hyper(4, "critics in the ensemble; their variance is the curiosity signal", low=2)
-    lam: float = hyper(0.1, "λ, weight of the curiosity bonus S against the reward", low=0.0, high=1.0)
-    target: str = hyper("eq10", "TD target with the bonus: eq10 or eq11 of the paper", choices=("eq10", "eq11"))
+    The defaults are the configuration that learned BlockStack on five seeds: two critics, eq. (11), λ 0.2.
+    The paper's four critics and eq. (10) are ``n_critics=4 target=eq10``; four target critics' minimum
+    learned neither BlockStack nor AntReach in their budgets (docs/tuning.md).
+    """
+
+    n_critics: int = hyper(2, "critics in the ensemble; their variance is the curiosity signal", low=2)
+    lam: float = hyper(0.2, "λ, weight of the curiosity bonus S against the reward", low=0.0, high=1.0)
+    target: str = hyper("eq11", "TD target with the bonus: eq10 or eq11 of the paper", choices=("eq10", "eq11"))
     var_momentum: float = hyper(
         0.99, "EMA momentum of the Var_min / Var_max estimates (0: last batch only)", low=0.0, high=1.0, high_open=True
     )

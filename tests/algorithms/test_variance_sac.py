@@ -43,7 +43,7 @@ def test_s_is_defined_when_the_variance_range_is_empty():
 
 
 def test_eq10_matches_hand_computation():
-    agent = vsac("algorithm.lam=0.2", "algorithm.n_critics=3")
+    agent = vsac("algorithm.lam=0.2", "algorithm.n_critics=3", "algorithm.target=eq10")
     y = agent.curious_target(REWARDS, DISCOUNTS, NEXT_Q, NEXT_LOG_PROB, S)
     # y = (1-λ) r + γ (min Q̄ - α log π) + λ S, λ = 0.2
     expected = torch.tensor(
@@ -71,7 +71,7 @@ def test_eq11_matches_hand_computation():
 
 
 def test_lambda_one_removes_the_reward_from_eq10():
-    agent = vsac("algorithm.lam=1.0", "algorithm.n_critics=3")
+    agent = vsac("algorithm.lam=1.0", "algorithm.n_critics=3", "algorithm.target=eq10")
     with_reward = agent.curious_target(REWARDS, DISCOUNTS, NEXT_Q, NEXT_LOG_PROB, S)
     without = agent.curious_target(torch.zeros(3), DISCOUNTS, NEXT_Q, NEXT_LOG_PROB, S)
     torch.testing.assert_close(with_reward, without)
@@ -86,7 +86,7 @@ def test_clip_target_widens_the_return_range_by_the_bonus(target, bounds):
 
 
 def test_lambda_zero_eq10_is_the_sac_target():
-    agent = vsac("algorithm.lam=0.0", "algorithm.n_critics=3")
+    agent = vsac("algorithm.lam=0.0", "algorithm.n_critics=3", "algorithm.target=eq10")
     torch.testing.assert_close(
         agent.curious_target(REWARDS, DISCOUNTS, NEXT_Q, NEXT_LOG_PROB, S),
         agent.soft_target(REWARDS, DISCOUNTS, NEXT_Q, NEXT_LOG_PROB),
