@@ -31,7 +31,7 @@ class VarianceSACHyperparameters(SACHyperparameters):
     """SAC's hyperparameters plus the curiosity bonus.
 
     The defaults are the configuration that learned BlockStack on five seeds: two critics, eq. (11), λ 0.2.
-    The paper's four critics and eq. (10) are ``n_critics=4 target=eq10``; four target critics' minimum
+    The paper's settings are ``n_critics=4 target=eq10 lam=0.1``; four target critics' minimum
     learned neither BlockStack nor AntReach in their budgets (docs/tuning.md).
     """
 
