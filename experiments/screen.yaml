@@ -1,6 +1,7 @@
 # The screen behind BlockStack's per-environment defaults (docs/tuning.md): SAC (two critics; one critic with and
-# without the TD-target clip; fp32 against bf16) and variance SAC (the paper's settings, its defaults then: four critics, eq. 10, λ 0.1) on
-# the default task (one block, gripper 0.1 m above), 200,000 env steps (150,000 for the early uniform-replay run A).
+# without the TD-target clip; fp32 against bf16) and variance SAC (the paper's settings, its defaults then: four
+# critics, eq. 10, λ 0.1) on the default task (one block, gripper 0.1 m above), 200,000 env steps (150,000 for the
+# early uniform-replay run A).
 #   python experiments/run_study.py screen --tracking-uri <store>   # runs the seeds still missing
 #   python experiments/report.py screen --tracking-uri none          # tables and curves from the exports
 # Every setting the screen varies or relies on is pinned here, so a later change of the env's defaults cannot
