@@ -28,8 +28,9 @@ environments:
       one-critic-clip: [1, 2, 3, 4, 5]  # the best configuration: two more seeds for the README's row
       fp32: [1, 2, 3, 4, 5]       # the defaults since session 8; seed 3 stopped at 155,000 in session 7 and was resumed
       one-critic-clip-fp32: [1, 3]  # seeds 1 and 3 against one-critic-clip's bf16 runs of the same seeds
+      variance_sac-bf16: [1]  # can bf16's speed bring variance_sac's defaults to 0.8 within 30 minutes?
 panels:
-  "SAC and variance SAC on BlockStack (default task)": [uniform, energy, energy-3step, variance_sac, one-critic, one-critic-clip, fp32, one-critic-clip-fp32]
+  "SAC and variance SAC on BlockStack (default task)": [uniform, energy, energy-3step, variance_sac, one-critic, one-critic-clip, fp32, one-critic-clip-fp32, variance_sac-bf16]
 reference: energy          # the BlockStack defaults: every other configuration is compared with them
 configurations:
   uniform:        {algorithm: sac, algorithm.her_priority: uniform, algorithm.n_step: 1}
@@ -47,3 +48,7 @@ configurations:
   one-critic-clip-fp32: {algorithm: sac, algorithm.her_priority: energy, algorithm.n_step: 1, n_epochs: 40, algorithm.n_critics: 1, algorithm.clip_target: true, precision: fp32}
   # the defaults in fp32: is bf16 autocast (every other run here) costing the critic precision it needs?
   fp32:           {algorithm: sac, algorithm.her_priority: energy, algorithm.n_step: 1, n_epochs: 40, precision: fp32}
+  # variance_sac's defaults since session 10 (two critics, eq. 11, λ 0.2; fp32 in the curious_sac study: IQM 0.82 at
+  # five seeds, 45-78 min to 0.8) under bf16 autocast, for the 30-minute target
+  variance_sac-bf16: {algorithm: variance_sac, algorithm.her_priority: energy, algorithm.n_step: 1, n_epochs: 40,
+                      algorithm.n_critics: 2, algorithm.target: eq11, algorithm.lam: 0.2}
