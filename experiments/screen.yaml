@@ -28,7 +28,7 @@ environments:
       one-critic-clip: [1, 2, 3, 4, 5]  # the best configuration: two more seeds for the README's row
       fp32: [1, 2, 3, 4, 5]       # the defaults since session 8; seed 3 stopped at 155,000 in session 7 and was resumed
       one-critic-clip-fp32: [1, 3]  # seeds 1 and 3 against one-critic-clip's bf16 runs of the same seeds
-      variance_sac-bf16: [1, 2]  # can bf16's speed bring variance_sac's defaults to 0.8 within 30 minutes?
+      variance_sac-bf16: [1, 2, 3, 4, 5]  # can bf16's speed bring variance_sac's defaults to 0.8 within 30 minutes?
 panels:
   "SAC and variance SAC on BlockStack (default task)": [uniform, energy, energy-3step, variance_sac, one-critic, one-critic-clip, fp32, one-critic-clip-fp32, variance_sac-bf16]
 reference: energy          # the BlockStack defaults: every other configuration is compared with them
