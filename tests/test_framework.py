@@ -130,24 +130,6 @@ def sac_like_batch(agent):
     return agent.sample_batch()
 
 
-def train_and_extend(tmp_path, device: str, algorithm: str) -> None:
-    """Train two tiny epochs on ``device``, extend the run by a third from its checkpoint, and check that
-    both finish with finite losses and that the resumed weights and Adam state live on ``device``."""
-    base = (*TINY, f"algorithm={algorithm}", f"device={device}", "eval_episodes=2")
-    first = run_train(tmp_path, *base)
-    assert first.returncode == 0, first.stderr[-3000:]
-    extended = run_train(tmp_path, f"resume={tmp_path / 'out'}", "n_epochs=3")
-    assert extended.returncode == 0, extended.stderr[-3000:]
-    (run,) = MlflowClient(tracking_uri(tmp_path)).search_runs(experiment_ids=[experiment_id(tmp_path)])
-    assert run.info.status == "FINISHED"
-    losses = MlflowClient(tracking_uri(tmp_path)).get_metric_history(run.info.run_id, "train/critic_loss")
-    assert len(losses) == 3 and all(np.isfinite(m.value) for m in losses)
-    agent, _ = trained_agent(tmp_path / "out")
-    for name, part in agent.stateful_parts().items():
-        tensors = [t for t in part.state_dict().values() if isinstance(t, torch.Tensor) and t.is_floating_point()]
-        assert all(t.device.type == device for t in tensors), name
-
-
 NEEDS_CUDA = pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA device")
 
 
@@ -160,4 +142,18 @@ NEEDS_CUDA = pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a C
     ],
 )
 def test_training_runs_end_to_end_and_resumes_on_its_device(tmp_path, device, algorithm):
-    train_and_extend(tmp_path, device, algorithm)
+    """Two tiny epochs on ``device``, extended by a third from the checkpoint: both finish with finite losses,
+    and the resumed weights and Adam state live on ``device``."""
+    first = run_train(tmp_path, *TINY, f"algorithm={algorithm}", f"device={device}", "eval_episodes=2")
+    assert first.returncode == 0, first.stderr[-3000:]
+    extended = run_train(tmp_path, f"resume={tmp_path / 'out'}", "n_epochs=3")
+    assert extended.returncode == 0, extended.stderr[-3000:]
+    client = MlflowClient(tracking_uri(tmp_path))
+    (run,) = client.search_runs(experiment_ids=[experiment_id(tmp_path)])
+    assert run.info.status == "FINISHED"
+    losses = client.get_metric_history(run.info.run_id, "train/critic_loss")
+    assert len(losses) == 3 and all(np.isfinite(m.value) for m in losses)
+    agent, _ = trained_agent(tmp_path / "out")
+    for name, part in agent.stateful_parts().items():
+        tensors = [t for t in part.state_dict().values() if isinstance(t, torch.Tensor) and t.is_floating_point()]
+        assert all(t.device.type == device for t in tensors), name
