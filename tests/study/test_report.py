@@ -90,6 +90,9 @@ def test_report_flags_missing_seeds_and_writes_figures(store):
     assert "2/3 ⚠ incomplete" in slow
     assert "| 233 [200, 300] | 3/3 |" in fast  # n=3: the IQM trims nothing, mean(200, 200, 300)
     assert "| 0.80 [" in fast  # per-seed means over the evaluations 0.85, 0.9, 0.6625; their mean 0.804
+    seeds = text.split("Final success, seed by seed:")[1].split("Against")[0]
+    assert "| configuration | seed 1 | seed 2 | seed 3 |" in seeds
+    assert "| fast | 1.00 | 1.00 | 1.00 |" in seeds and "| slow | 0.40 | 0.95 | – |" in seeds  # slow's seed 3 failed
     assert "| ≥ 400 [400, 400] | 1/2 |" in slow  # censored seeds count, and the value is marked a lower bound
     figure = tmp_path / "report" / "FetchReach_learning_curves.png"
     assert figure.stat().st_size > 10_000
