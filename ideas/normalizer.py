@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 
 from ideas import mpi
 
@@ -49,9 +50,10 @@ class RunningNormalizer:
         """The statistics, for checkpoints."""
         return {"sum": self.sum.copy(), "sumsq": self.sumsq.copy(), "count": np.array(self.count)}
 
-    def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
-        """Restore statistics written by :meth:`state_dict`."""
-        self.sum = np.array(state["sum"], np.float64)
-        self.sumsq = np.array(state["sumsq"], np.float64)
+    def load_state_dict(self, state: dict[str, npt.ArrayLike]) -> None:
+        """Restore statistics written by :meth:`state_dict` (numpy arrays, or the tensors a checkpoint stores them as;
+        ``asarray`` reads a tensor without numpy 2's copy-keyword deprecation, ``copy`` keeps the two apart)."""
+        self.sum = np.asarray(state["sum"], np.float64).copy()
+        self.sumsq = np.asarray(state["sumsq"], np.float64).copy()
         self.count = float(state["count"])
         self._refresh()

@@ -1,6 +1,9 @@
 """RunningNormalizer: statistics against NumPy, clipping, the std floor, state round trip, MPI combination."""
 
+import warnings
+
 import numpy as np
+import torch
 
 from ideas.normalizer import RunningNormalizer
 
@@ -37,6 +40,21 @@ def test_state_round_trip_restores_the_statistics():
     np.testing.assert_array_equal(copy.mean, norm.mean)
     np.testing.assert_array_equal(copy.std, norm.std)
     assert copy.count == norm.count == 50
+
+
+def test_state_read_back_from_a_checkpoints_tensors_is_restored_silently_and_kept_apart():
+    """A checkpoint stores the arrays as tensors: loading them warns of nothing, and updating the restored
+    normaliser leaves the loaded tensors as they were."""
+    norm = RunningNormalizer(2)
+    norm.update(np.array([[1.0, 2.0], [3.0, 6.0]]))
+    tensors = {k: torch.from_numpy(np.ascontiguousarray(v)) for k, v in norm.state_dict().items()}
+    copy = RunningNormalizer(2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        copy.load_state_dict(tensors)
+    np.testing.assert_array_equal(copy.mean, [2.0, 4.0])
+    copy.update(np.array([[5.0, 10.0]]))
+    np.testing.assert_array_equal(tensors["sum"].numpy(), [4.0, 8.0])
 
 
 def test_workers_combine_their_sums_into_the_statistics_of_all_data(monkeypatch):
