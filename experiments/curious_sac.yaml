@@ -44,6 +44,7 @@ environments:
     seeds_per_configuration:
       sac: [1, 2, 3, 4, 5]       # the screen study's fp32 runs of the defaults (reuses)
       eq11-lam0.2: [1, 2, 3, 4, 5]  # the one configuration at 0.8 on all of seeds 1-3; seeds 4-5 before the screen ends
+      eq10-lam0.5: [1, 2, 3, 4, 5]  # eq. (10)'s best λ by final IQM over seeds 1-3 (0.62; λ 0.2 0.47, λ 0.1 and 0.05 lower)
       eq10-lam0.1-4critics: [1]  # 0.20 at 200,000 (held out 0.10), the block moved in 2 % of episodes
   AntReach:                 # the default task and budget, with the settings of ideas/conf/env/AntReach.yaml pinned
     algorithm.n_critics: 2
