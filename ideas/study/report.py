@@ -190,7 +190,7 @@ def comparison_table(study: Study, env: str, results: dict[str, ConfigResult]) -
     return "\n".join(lines)
 
 
-def seed_table(study: Study, env: str, results: dict[str, ConfigResult]) -> str:
+def seed_table(results: dict[str, ConfigResult]) -> str:
     """Markdown table of each configuration's final success seed by seed (– where that seed has no finished run),
     so the seeds behind an IQM can be read side by side, e.g. which of the reference's seeds another lifts."""
     seeds = sorted({s for result in results.values() for s in result.seeds})
@@ -198,10 +198,7 @@ def seed_table(study: Study, env: str, results: dict[str, ConfigResult]) -> str:
         "| configuration | " + " | ".join(f"seed {s}" for s in seeds) + " |",
         "|---|" + "---|" * len(seeds),
     ]
-    for label in study.configurations_for(env):
-        result = results.get(label)
-        if result is None:
-            continue
+    for label, result in results.items():
         final = dict(zip(result.seeds, result.final, strict=True))
         cells = [f"{final[s]:.2f}" if s in final else "–" for s in seeds]
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
@@ -298,7 +295,7 @@ def write_report(
         figure = plot_curves(study, env, results, out_dir / f"{env}_learning_curves.png")
         figures.append(figure)
         sections += [f"![{env}]({figure.name})\n", summary_table(study, env, results) + "\n"]
-        sections.append("Final success, seed by seed:\n\n" + seed_table(study, env, results) + "\n")
+        sections.append("Final success, seed by seed:\n\n" + seed_table(results) + "\n")
         if len(results) > 1:
             sections.append(f"Against {study.reference}:\n\n" + comparison_table(study, env, results) + "\n")
         traces = bonus_traces(study, env, runs)
