@@ -19,6 +19,7 @@ import tempfile
 from pathlib import Path
 
 from mlflow.tracking import MlflowClient
+from result_tables import publish
 
 ROOT = Path(__file__).resolve().parent.parent
 TRAIN = ROOT / "experiment" / "train.py"
@@ -68,11 +69,7 @@ def main() -> None:
         time_to = statistics.median(r["time"] for r in rows)
         steps = statistics.median(r["steps"] for r in rows)
         lines.append(f"| {workers} | {rate:.1f} | {rate / base:.2f}× | {time_to:.1f} s | {steps:.0f} |")
-    text = "\n".join(lines)
-    print(text)
-    out = ROOT / "benchmarks" / "results" / "mpi_scaling.md"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(text + "\n")
+    publish("mpi_scaling", lines)
 
 
 if __name__ == "__main__":

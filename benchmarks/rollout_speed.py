@@ -14,16 +14,14 @@ import argparse
 import statistics
 import time
 from collections.abc import Callable
-from pathlib import Path
 
 import numpy as np
 import torch
+from result_tables import publish
 
 from ideas.config import spec_from_overrides
 from ideas.framework import Framework
 from ideas.runner import build_agent
-
-ROOT = Path(__file__).resolve().parent.parent
 
 
 def with_grad_mode(agent: Framework, mode: type) -> Callable[[], None]:
@@ -81,9 +79,7 @@ def main() -> None:
         "|---|---|",
     ]
     lines += [f"| {name} | {statistics.median(values):.0f} |" for name, values in rates.items()]
-    text = "\n".join(lines)
-    print(text)
-    (ROOT / "benchmarks" / "results" / "rollout_speed.md").write_text(text + "\n")
+    publish("rollout_speed", lines)
 
 
 if __name__ == "__main__":

@@ -24,7 +24,8 @@ import torch
 from ideas.envs.registry import entry
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from suite import ROOT, ideas_time_to_threshold, sb3_model, sb3_time_to_threshold, time_to_threshold_rows
+from result_tables import publish
+from suite import ideas_time_to_threshold, sb3_model, sb3_time_to_threshold, time_to_threshold_rows
 
 N_CRITICS = 4
 OURS = (f"algorithm.n_critics={N_CRITICS}",)
@@ -57,11 +58,7 @@ def main() -> None:
         lambda seed: ideas_time_to_threshold(seed, 10_000, OURS),
         lambda seed: sb3_time_to_threshold(seed, 10_000, matched_sb3(seed)),
     )
-    text = "\n".join(lines)
-    print(text)
-    out = ROOT / "benchmarks" / "results" / "sb3_matched.md"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(text + "\n")
+    publish("sb3_matched", lines)
 
 
 if __name__ == "__main__":

@@ -21,20 +21,18 @@ import argparse
 import copy
 import itertools
 import statistics
-import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
 
 import torch
+from result_tables import publish
 from torch import nn
 
 from ideas.checkpoint import FILENAME, TrainingCheckpoint
 from ideas.config import load_spec
 from ideas.framework import Framework
 from ideas.runner import build_agent
-
-ROOT = Path(__file__).resolve().parent.parent
 
 
 def trained_agent(checkpoint: Path) -> Framework:
@@ -183,11 +181,7 @@ def main() -> None:
     for name, values in rates.items():
         value = statistics.median(values)
         lines.append(f"| {name} | {value:.1f} | {value / base:.2f}× |")
-    text = "\n".join(lines)
-    print(text)
-    out = ROOT / "benchmarks" / "results" / "update_speed.md"
-    out.write_text(text + "\n")
-    sys.stdout.flush()
+    publish("update_speed", lines)
 
 
 if __name__ == "__main__":
