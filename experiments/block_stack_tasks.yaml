@@ -31,7 +31,7 @@ environments:
       push: [1, 2, 3, 4, 5]
       push-variance_sac: [1, 2, 3]  # issue 13's push target with the configuration that learns the default task
 panels:
-  "SAC (one critic, clipped TD target) on BlockStack's other tasks": [push, push-variance_sac, two-blocks]
+  "BlockStack's other tasks: SAC (one critic, clipped TD target) and variance SAC's defaults": [push, push-variance_sac, two-blocks]
 reference: push
 configurations:
   push:        {algorithm: sac, env.n_blocks: 1, env.gripper_goal: none}
