@@ -38,6 +38,9 @@ class VarianceSACHyperparameters(SACHyperparameters):
     n_critics: int = hyper(2, "critics in the ensemble; their variance is the curiosity signal", low=2)
     lam: float = hyper(0.2, "λ, weight of the curiosity bonus S against the reward", low=0.0, high=1.0)
     target: str = hyper("eq11", "TD target with the bonus: eq10 or eq11 of the paper", choices=("eq10", "eq11"))
+    bonus: bool = hyper(
+        True, "add λ·S to the TD target (false: the ablation, eq. 10/11's reweighting by λ without the bonus)"
+    )
     var_momentum: float = hyper(
         0.99, "EMA momentum of the Var_min / Var_max estimates (0: last batch only)", low=0.0, high=1.0, high_open=True
     )
@@ -117,10 +120,16 @@ class VarianceSAC(SAC):
         return metrics
 
     def reward_bounds(self) -> tuple[float, float]:
-        """The range of one step's reward with the bonus S in [0, 1]: (1-λ)·r + λ·S (eq. 10) or r + λ·S (eq. 11)."""
+        """The range of one step's reward with the bonus S in [0, 1]: (1-λ)·r + λ·S (eq. 10) or r + λ·S (eq. 11);
+        without the bonus (``bonus=false``) the λ·S term is 0."""
         low, high = super().reward_bounds()
         reward_weight = 1.0 - self.hp.lam if self.hp.target == "eq10" else 1.0
-        return reward_weight * low, reward_weight * high + self.hp.lam
+        return reward_weight * low, reward_weight * high + self.bonus_weight
+
+    @property
+    def bonus_weight(self) -> float:
+        """The weight of S in the TD target: λ, or 0 in the ablation without the bonus (``bonus=false``)."""
+        return self.hp.lam if self.hp.bonus else 0.0
 
     def curious_target(
         self,
@@ -133,11 +142,12 @@ class VarianceSAC(SAC):
         """The TD target y (B,) from rewards r (B,), discounts γ (B,), Q̄_i(s', a') (N, B), log π(a'|s') (B,)
         and S (B,); with n-step returns r and γ are the n-step reward and γ^m (:class:`~ideas.framework.Batch`)."""
         lam, gamma = self.hp.lam, discounts
+        bonus = self.bonus_weight * curiosity
         alpha = self.temperature.alpha.detach()
         min_q = next_q.min(0).values
         if self.hp.target == "eq10":
             # eq. (10): y = (1 - λ)·r + γ·(min_i Q̄_i - α·log π(a'|s')) + λ·S
-            return (1.0 - lam) * rewards + gamma * (min_q - alpha * next_log_prob) + lam * curiosity
+            return (1.0 - lam) * rewards + gamma * (min_q - alpha * next_log_prob) + bonus
         # eq. (11): y = r + γ·min_i Q̄_i + (1 - λ)·γ·α·H + λ·S,  H = -log π(a'|s')
         entropy = -next_log_prob
-        return rewards + gamma * min_q + (1.0 - lam) * gamma * alpha * entropy + lam * curiosity
+        return rewards + gamma * min_q + (1.0 - lam) * gamma * alpha * entropy + bonus

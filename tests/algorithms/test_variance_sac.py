@@ -70,6 +70,21 @@ def test_eq11_matches_hand_computation():
     torch.testing.assert_close(y, expected)
 
 
+def test_eq11_without_the_bonus_keeps_only_the_entropy_scaling():
+    """The ablation bonus=false: eq. (11) with λ·S removed and α·H still scaled by (1 - λ)."""
+    agent = vsac("algorithm.lam=0.2", "algorithm.n_critics=3", "algorithm.target=eq11", "algorithm.bonus=false")
+    y = agent.curious_target(REWARDS, DISCOUNTS, NEXT_Q, NEXT_LOG_PROB, S)
+    expected = torch.tensor(
+        [
+            -1.0 + 0.95 * -3.0 + 0.8 * 0.95 * 0.5 * -0.5,
+            0.0 + 0.95 * -2.0 + 0.8 * 0.95 * 0.5 * 1.0,
+            -1.0 + 0.95 * 0.0 + 0.8 * 0.95 * 0.5 * -2.0,
+        ]
+    )
+    torch.testing.assert_close(y, expected)
+    assert agent.reward_bounds() == (-1.0, 0.0)
+
+
 def test_lambda_one_removes_the_reward_from_eq10():
     agent = vsac("algorithm.lam=1.0", "algorithm.n_critics=3", "algorithm.target=eq10")
     with_reward = agent.curious_target(REWARDS, DISCOUNTS, NEXT_Q, NEXT_LOG_PROB, S)
