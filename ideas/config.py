@@ -11,6 +11,7 @@ from ideas import algorithms
 from ideas.envs import registry
 from ideas.framework import Framework
 from ideas.hyperparameters import ConfigError, flatten, parse
+from ideas.memory_budget import check_memory
 from ideas.settings import RunSettings
 
 CONFIG_DIR = Path(__file__).resolve().parent / "conf"  # the one config folder; installed with the package
@@ -61,6 +62,7 @@ def load_spec(cfg: dict[str, Any]) -> RunSpec:
     env_entry = registry.entry(env_name)
     env_params = parse(env_entry.Parameters, env_cfg, "env")
     _check_schedule(run, hp, env_entry.horizon(env_params))
+    check_memory(run, hp, env_entry, env_params)
     return RunSpec(run, name, cls, hp, env_name, env_params)
 
 

@@ -5,13 +5,12 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import gymnasium as gym
 
 from ideas.hyperparameters import ConfigError, dotted, hyper
 from ideas.rendering import use_headless_backend
-from ideas.wrappers.finite_check import FiniteCheck
 
 
 @dataclass(frozen=True)
@@ -68,15 +67,25 @@ class AntReachParameters:
             )
 
 
+class SpaceSizes(NamedTuple):
+    """The lengths of an env's observation, goal (desired and achieved) and action vectors."""
+
+    observation: int
+    goal: int
+    action: int
+
+
 @dataclass(frozen=True)
 class EnvEntry:
-    """A registered environment: gymnasium id, parameter declaration, registration, kwargs and horizon."""
+    """A registered environment: gymnasium id, parameter declaration, registration, kwargs, horizon, and the
+    sizes of its spaces (known from the parameters, so a run's memory is estimated before an env is built)."""
 
     gym_id: str
     Parameters: type
     register: Callable[[], None]
     make_kwargs: Callable[[Any], dict[str, Any]]
     horizon: Callable[[Any], int]
+    sizes: Callable[[Any], SpaceSizes]
 
 
 def _register_robotics() -> None:
@@ -97,12 +106,28 @@ def _env_kwargs(params: Any) -> dict[str, Any]:
     return {k: v for k, v in asdict(params).items() if k != "max_episode_steps"}
 
 
+def _block_stack_sizes(params: BlockStackParameters) -> SpaceSizes:
+    """Gripper (10) and 16 per block; a goal of 3 per block, 3 more for the gripper (ideas/envs/block_stack.py)."""
+    gripper_goal = 3 if params.gripper_goal == "above" else 0
+    return SpaceSizes(10 + 16 * params.n_blocks, 3 * params.n_blocks + gripper_goal, 4)
+
+
 ENVS: dict[str, EnvEntry] = {
     "FetchReach": EnvEntry(
-        "FetchReach-v4", FetchReachParameters, _register_robotics, lambda p: {}, lambda p: p.max_episode_steps
+        "FetchReach-v4",
+        FetchReachParameters,
+        _register_robotics,
+        lambda p: {},
+        lambda p: p.max_episode_steps,
+        lambda p: SpaceSizes(10, 3, 4),
     ),
     "FetchPush": EnvEntry(
-        "FetchPush-v4", FetchPushParameters, _register_robotics, lambda p: {}, lambda p: p.max_episode_steps
+        "FetchPush-v4",
+        FetchPushParameters,
+        _register_robotics,
+        lambda p: {},
+        lambda p: p.max_episode_steps,
+        lambda p: SpaceSizes(25, 3, 4),
     ),
     "BlockStack": EnvEntry(
         "ideas/BlockStack-v0",
@@ -110,6 +135,7 @@ ENVS: dict[str, EnvEntry] = {
         _register_own("ideas/BlockStack-v0", "ideas.envs.block_stack:BlockStackEnv", 50),
         _env_kwargs,
         lambda p: p.max_episode_steps or max(50, 50 * p.n_blocks),
+        _block_stack_sizes,
     ),
     "AntReach": EnvEntry(
         "ideas/AntReach-v0",
@@ -117,6 +143,7 @@ ENVS: dict[str, EnvEntry] = {
         _register_own("ideas/AntReach-v0", "ideas.envs.ant_reach:AntReachEnv", 500),
         _env_kwargs,
         lambda p: p.max_episode_steps,
+        lambda p: SpaceSizes(29, 3, 8),
     ),
 }
 
@@ -140,7 +167,10 @@ def entry(name: str) -> EnvEntry:
 
 
 def make_env(name: str, params: Any, render_mode: str | None = None) -> gym.Env:
-    """Build env ``name`` with its validated ``params``, time limit and finiteness checks."""
+    """Build env ``name`` with its validated ``params``, time limit, finiteness and stability checks."""
+    from ideas.wrappers.finite_check import FiniteCheck  # imported here: validating a config needs no torch
+    from ideas.wrappers.stable_simulation import StableSimulation
+
     spec = entry(name)
     spec.register()
     if render_mode is not None:
@@ -151,4 +181,4 @@ def make_env(name: str, params: Any, render_mode: str | None = None) -> gym.Env:
         render_mode=render_mode,
         **spec.make_kwargs(params),
     )
-    return FiniteCheck(env, name)
+    return FiniteCheck(StableSimulation(env, name), name)

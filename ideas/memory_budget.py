@@ -1,0 +1,178 @@
+"""The memory a run needs, estimated from its config before anything is allocated, against what the machine has.
+
+The estimate is a floor, not a forecast: the replay buffer's arrays exactly as ``ideas.her.HerReplayBuffer``
+allocates them, and the networks of the framework's actor-critic layout (one squashed-Gaussian actor and
+``n_critics`` critics, ``algorithm.hidden`` wide): their parameters, gradients, Adam's two moments, the target
+critics, and the activations of one batch. A run whose floor exceeds the memory the machine has available cannot
+finish (numpy and torch reserve memory lazily, so it would fail hours later, when the buffer fills), and is
+refused in one line.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import itertools
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ideas.envs.registry import EnvEntry, SpaceSizes
+from ideas.hyperparameters import ConfigError
+from ideas.settings import RunSettings
+
+FLOAT32 = 4
+FLOAT64 = 8
+ACTOR_COPIES = 4  # parameters, gradients, Adam's first and second moments
+CRITIC_COPIES = 5  # the same and the target critics
+MEMINFO = Path("/proc/meminfo")
+CGROUP = Path("/sys/fs/cgroup")  # cgroup v2: a container's own limit, below the host's memory
+LOCAL_WORKER_VARS = ("OMPI_COMM_WORLD_LOCAL_SIZE", "MPI_LOCALNRANKS")  # Open MPI, MPICH: workers on this host
+
+
+@dataclass(frozen=True)
+class MemoryNeed:
+    """The bytes one worker needs at least: its replay buffer and its networks' training state."""
+
+    replay: int
+    networks: int
+
+    @property
+    def total(self) -> int:
+        """Replay buffer and networks together."""
+        return self.replay + self.networks
+
+
+def replay_bytes(capacity: int, horizon: int, sizes: SpaceSizes) -> int:
+    """The bytes of ``HerReplayBuffer(capacity, horizon, ...)``'s arrays: per stored episode T + 1 observations
+    and achieved goals, T desired goals and actions (float32), and one float64 energy per xyz point of a goal."""
+    episodes = max(1, capacity // horizon)
+    per_episode = FLOAT32 * ((horizon + 1) * (sizes.observation + sizes.goal) + horizon * (sizes.goal + sizes.action))
+    return episodes * (per_episode + FLOAT64 * (sizes.goal // 3))
+
+
+def mlp_parameters(layer_sizes: Sequence[int]) -> int:
+    """Weights and biases of fully connected layers of the given sizes (input first, output last)."""
+    return sum(fan_in * fan_out + fan_out for fan_in, fan_out in itertools.pairwise(layer_sizes))
+
+
+def network_bytes(sizes: SpaceSizes, hidden: Sequence[int], n_critics: int, batch_size: int) -> int:
+    """The floor of the networks' training state: ``ACTOR_COPIES`` of the actor's parameters (observation and
+    goal in, mean and log-std out), ``CRITIC_COPIES`` of ``n_critics`` critics' (observation, goal and action
+    in, Q out), and one batch's activations in every hidden layer of each network (float32)."""
+    inputs = sizes.observation + sizes.goal
+    actor = mlp_parameters([inputs, *hidden, 2 * sizes.action])
+    critics = n_critics * mlp_parameters([inputs + sizes.action, *hidden, 1])
+    activations = batch_size * sum(hidden) * (1 + n_critics)
+    return FLOAT32 * (ACTOR_COPIES * actor + CRITIC_COPIES * critics + activations)
+
+
+def estimate(hp: Any, env_entry: EnvEntry, env_params: Any) -> MemoryNeed:
+    """What one worker of a run with hyperparameters ``hp`` on env ``env_entry`` needs at least.
+
+    A plugin without ``n_critics`` is counted with one critic.
+    """
+    sizes = env_entry.sizes(env_params)
+    replay = replay_bytes(hp.buffer_size, env_entry.horizon(env_params), sizes)
+    return MemoryNeed(replay, network_bytes(sizes, hp.hidden, getattr(hp, "n_critics", 1), hp.batch_size))
+
+
+def available_memory() -> int | None:
+    """Bytes this process can still allocate without swapping: MemAvailable, or the free physical pages
+    where /proc/meminfo is missing, capped by a cgroup v2 limit; None if nothing says."""
+    found = [n for n in (_meminfo_available(), _cgroup_headroom()) if n is not None]
+    if not found:
+        with contextlib.suppress(ValueError, OSError, AttributeError):  # no such name here, or no os.sysconf
+            found.append(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    return min(found) if found else None
+
+
+def _meminfo_available() -> int | None:
+    try:
+        lines = MEMINFO.read_text().splitlines()
+    except OSError:
+        return None
+    for line in lines:
+        name, _, value = line.partition(":")
+        if name == "MemAvailable":
+            return int(value.split()[0]) * 1024
+    return None
+
+
+def _cgroup_headroom() -> int | None:
+    try:
+        limit = (CGROUP / "memory.max").read_text().strip()
+        used = int((CGROUP / "memory.current").read_text())
+    except (OSError, ValueError):
+        return None
+    return None if limit == "max" else max(0, int(limit) - used)
+
+
+def local_workers() -> int:
+    """MPI workers on this machine, each with its own buffer and networks (1 outside MPI)."""
+    for name in LOCAL_WORKER_VARS:
+        value = os.environ.get(name, "")
+        if value.isdigit() and int(value) > 0:
+            return int(value)
+    return 1
+
+
+def gpu_memory() -> int | None:
+    """Free bytes on the current CUDA device."""
+    import torch
+
+    return torch.cuda.mem_get_info()[0]
+
+
+def human(n: float) -> str:
+    """Bytes in binary units, three significant digits: ``37.3 TiB``."""
+    units = ("B", "KiB", "MiB", "GiB", "TiB", "PiB", "EiB")
+    power = 0
+    while n >= 1024 and power < len(units) - 1:
+        n, power = n / 1024, power + 1
+    return f"{n:.3g} {units[power]}"
+
+
+def check_memory(run: RunSettings, hp: Any, env_entry: EnvEntry, env_params: Any) -> None:
+    """Refuse a run whose replay buffer and networks cannot fit in this machine's available memory (with
+    ``device=cuda`` the networks count against the GPU's instead).
+
+    Raises:
+        ConfigError: one line naming the sizes, the memory available and the setting to lower.
+    """
+    need = estimate(hp, env_entry, env_params)
+    on_gpu = run.device != "cpu"
+    host = MemoryNeed(need.replay, 0 if on_gpu else need.networks)
+    _refuse_beyond(host, local_workers(), available_memory(), "this machine", hp, env_entry, env_params)
+    if on_gpu:
+        _refuse_beyond(MemoryNeed(0, need.networks), 1, gpu_memory(), "the GPU", hp, env_entry, env_params)
+
+
+def _refuse_beyond(
+    need: MemoryNeed, workers: int, available: int | None, where: str, hp: Any, env_entry: EnvEntry, env_params: Any
+) -> None:
+    if available is None or workers * need.total <= available:
+        return
+    named = (("replay buffer", need.replay), ("networks", need.networks))
+    parts = ", ".join(f"{name} {human(size)}" for name, size in named if size)
+    each = f" for each of {workers} workers on this machine" if workers > 1 else ""
+    key, fix = _culprit(need, available // workers, hp, env_entry, env_params)
+    raise ConfigError(
+        f"{key} needs at least {human(workers * need.total)} of memory ({parts}{each}), but {where} has "
+        f"{human(available)} available; {fix}"
+    )
+
+
+def _culprit(need: MemoryNeed, budget: int, hp: Any, env_entry: EnvEntry, env_params: Any) -> tuple[str, str]:
+    """The setting behind the larger part, and how to lower it: for the buffer, to the largest size that fits
+    ``budget`` bytes beside the networks."""
+    if need.networks >= need.replay:
+        return f"algorithm.hidden={list(hp.hidden)}", "use narrower layers"
+    key = f"algorithm.buffer_size={hp.buffer_size}"
+    horizon = env_entry.horizon(env_params)
+    per_episode = replay_bytes(horizon, horizon, env_entry.sizes(env_params))
+    fits = max(0, budget - need.networks) // per_episode * horizon
+    if fits == 0:
+        return key, "not even one episode fits: free memory first"
+    return key, f"lower it to {fits} or less"
