@@ -7,6 +7,16 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from ideas.framework import TrainingDiverged
+
+
+class EnvDiverged(TrainingDiverged, FloatingPointError):
+    """A non-finite number or an unstable simulation at the env boundary.
+
+    A :class:`~ideas.framework.TrainingDiverged`, so a run stops on it as on a non-finite loss: one line,
+    exit code 3 (``ideas.exit_codes.EXIT_DIVERGED``), the run FAILED, the last good checkpoint kept.
+    """
+
 
 class FiniteCheck(gym.Wrapper):
     """Rejects non-finite or out-of-box actions and reports non-finite observations with env name and step."""
@@ -27,7 +37,7 @@ class FiniteCheck(gym.Wrapper):
         """Check the action, step, check the observation."""
         space = self.env.action_space
         if not np.all(np.isfinite(action)):
-            raise FloatingPointError(f"{self.name}: non-finite action {action} at step {self._step}")
+            raise EnvDiverged(f"{self.name}: non-finite action ({_bad_entries(action)}) at step {self._step}")
         if not space.contains(np.asarray(action, dtype=space.dtype)):
             raise ValueError(f"{self.name}: action {action} outside the action space at step {self._step}")
         self._step += 1
@@ -38,4 +48,12 @@ class FiniteCheck(gym.Wrapper):
     def _check_obs(self, obs: dict[str, np.ndarray]) -> None:
         for key, value in obs.items():
             if not np.all(np.isfinite(value)):
-                raise FloatingPointError(f"{self.name}: non-finite {key} {value} at step {self._step}")
+                raise EnvDiverged(f"{self.name}: non-finite {key} ({_bad_entries(value)}) at step {self._step}")
+
+
+def _bad_entries(value: np.ndarray) -> str:
+    """Which entries of ``value`` are not finite, in a few words on one line: "entries 0, 3 of 29"."""
+    flat = np.ravel(value)
+    bad = np.flatnonzero(~np.isfinite(flat))
+    shown = ", ".join(str(i) for i in bad[:5]) + (", …" if len(bad) > 5 else "")
+    return f"entr{'y' if len(bad) == 1 else 'ies'} {shown} of {flat.size}"
