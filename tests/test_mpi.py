@@ -5,7 +5,6 @@ import os
 import shutil
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -75,12 +74,15 @@ def test_gpu_tensors_round_trip_through_host_memory():
 
 
 def test_a_failing_rank_stops_the_job_and_fails_the_run(tmp_path):
-    start = time.monotonic()
+    """Rank 1 fails at its fifth update, in the first of 50 epochs: the job stops there (rank 0 does not train
+    on alone, and does not wait forever in a collective: ``mpiexec``'s timeout is only the hang guard)."""
     plugin = "algorithm.plugin=tests.mpi_programs.failing_plugin:FailOnRankOne"
     result = mpiexec(tmp_path, 2, *train_args(tmp_path, plugin, "n_epochs=50"), timeout=300)
     assert result.returncode != 0
-    assert time.monotonic() - start < 30
-    (run,) = MlflowClient(tracking_uri(tmp_path)).search_runs(experiment_ids=[experiment_id(tmp_path)])
+    assert "finished:" not in result.stdout
+    client = MlflowClient(tracking_uri(tmp_path))
+    (run,) = client.search_runs(experiment_ids=[experiment_id(tmp_path)])
+    assert client.get_metric_history(run.info.run_id, "time/epoch") == []  # stopped within the first epoch
     assert run.info.status == "FAILED"
     # the failing rank names itself and the exception in the run, whatever the launcher did with stderr
     assert run.data.tags["ideas.failure"] == "rank 1: RuntimeError: injected failure on rank 1"
