@@ -24,6 +24,8 @@ from ideas.hyperparameters import parse
 
 MODEL = Path(__file__).resolve().parent / "assets" / "ant_reach.xml"
 GOAL_Z = (0.45, 0.55)
+ARENA = 7.5  # the inner faces of ant_reach.xml's walls stand at ±ARENA m
+TORSO_Z = (0.3, 1.0)  # torso heights a goal or subgoal may ask for: lower is lying, higher is a jump
 
 
 def torso_up(observation: np.ndarray) -> float:
@@ -33,29 +35,22 @@ def torso_up(observation: np.ndarray) -> float:
     return float(1.0 - 2.0 * (x * x + y * y))
 
 
-class AntReachEnv(MujocoEnv):
-    """Reach a goal position with the ant's torso (layout in the module docstring)."""
+class AntGoalEnv(MujocoEnv):
+    """The ant and its goal mechanics, shared by AntReach and AntFourRooms: model, control settings,
+    observation, sparse reward and the start pose; a subclass samples the start and the goal in ``reset_model``
+    (and may build another scene around the ant by overriding ``_initialize_simulation``)."""
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array", "depth_array", "human"]}
 
     def __init__(
         self,
-        goal_range: float = 6.5,
-        start_range: float = 6.0,
-        min_start_distance: float = 8.0,
-        distance_threshold: float = 0.4,
-        frame_skip: int = 40,
-        motor_gear: float = 30.0,
-        render_mode: str | None = None,
-        width: int = 480,
-        height: int = 480,
+        distance_threshold: float,
+        frame_skip: int,
+        motor_gear: float,
+        render_mode: str | None,
+        width: int,
+        height: int,
     ) -> None:
-        settings = {"goal_range": goal_range, "start_range": start_range, "min_start_distance": min_start_distance}
-        control = {"frame_skip": frame_skip, "motor_gear": motor_gear}
-        parse(AntReachParameters, settings | {"distance_threshold": distance_threshold} | control, "")
-        self.goal_range = goal_range
-        self.start_range = start_range
-        self.min_start_distance = min_start_distance
         self.distance_threshold = distance_threshold
         self.goal = np.array([0.0, 0.0, 0.5])
         space = spaces.Box(-np.inf, np.inf, shape=(29,), dtype=np.float64)
@@ -89,14 +84,13 @@ class AntReachEnv(MujocoEnv):
             self.render()
         return obs, reward, False, False, {"is_success": success}
 
-    def reset_model(self) -> dict[str, np.ndarray]:
-        """New goal, new start at least ``min_start_distance`` away, small joint noise (leg joints kept in range)."""
+    def goal_space_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """(low, high) of the goals the torso can achieve: x, y inside the arena's walls, z in ``TORSO_Z``."""
+        return np.array([-ARENA, -ARENA, TORSO_Z[0]]), np.array([ARENA, ARENA, TORSO_Z[1]])
+
+    def _start_at(self, start: np.ndarray) -> dict[str, np.ndarray]:
+        """Stand the ant at x, y ``start`` with small joint noise (leg joints kept in range); show ``self.goal``."""
         rng = self.np_random
-        goal_xy = rng.uniform(-self.goal_range, self.goal_range, size=2)
-        self.goal = np.array([*goal_xy, rng.uniform(*GOAL_Z)])
-        start = rng.uniform(-self.start_range, self.start_range, size=2)
-        while np.linalg.norm(start - goal_xy) <= self.min_start_distance:
-            start = rng.uniform(-self.start_range, self.start_range, size=2)
         qpos = self.init_qpos + rng.uniform(-0.1, 0.1, size=self.model.nq)
         qpos[:2] = start
         qpos[3:7] = self.init_qpos[3:7]
@@ -122,3 +116,37 @@ class AntReachEnv(MujocoEnv):
     def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any) -> np.ndarray:
         """Vectorised sparse reward: 0 within the threshold, else -1."""
         return self._is_success(achieved_goal, desired_goal) - 1.0
+
+
+class AntReachEnv(AntGoalEnv):
+    """Reach a goal position with the ant's torso (layout in the module docstring)."""
+
+    def __init__(
+        self,
+        goal_range: float = 6.5,
+        start_range: float = 6.0,
+        min_start_distance: float = 8.0,
+        distance_threshold: float = 0.4,
+        frame_skip: int = 40,
+        motor_gear: float = 30.0,
+        render_mode: str | None = None,
+        width: int = 480,
+        height: int = 480,
+    ) -> None:
+        settings = {"goal_range": goal_range, "start_range": start_range, "min_start_distance": min_start_distance}
+        control = {"frame_skip": frame_skip, "motor_gear": motor_gear}
+        parse(AntReachParameters, settings | {"distance_threshold": distance_threshold} | control, "")
+        self.goal_range = goal_range
+        self.start_range = start_range
+        self.min_start_distance = min_start_distance
+        super().__init__(distance_threshold, frame_skip, motor_gear, render_mode, width, height)
+
+    def reset_model(self) -> dict[str, np.ndarray]:
+        """New goal, new start at least ``min_start_distance`` away, small joint noise (leg joints kept in range)."""
+        rng = self.np_random
+        goal_xy = rng.uniform(-self.goal_range, self.goal_range, size=2)
+        self.goal = np.array([*goal_xy, rng.uniform(*GOAL_Z)])
+        start = rng.uniform(-self.start_range, self.start_range, size=2)
+        while np.linalg.norm(start - goal_xy) <= self.min_start_distance:
+            start = rng.uniform(-self.start_range, self.start_range, size=2)
+        return self._start_at(start)
