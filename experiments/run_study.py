@@ -12,12 +12,13 @@ from pathlib import Path
 
 from ideas.hyperparameters import ConfigError
 from ideas.study.declaration import load_study, resolve_study_path
-from ideas.study.launch import multirun_command, plan, run
+from ideas.study.launch import check_parallel, multirun_command, nothing_to_run, plan, run
 
 HERE = Path(__file__).resolve().parent
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
+    """Run (or, with ``--dry-run``, print) the study's unfinished multiruns; returns the exit code."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("study", help="name of a file in experiments/ (without .yaml) or a path")
     parser.add_argument("--env", action="append", help="environment(s) of the study to run (default: all)")
@@ -33,8 +34,9 @@ def main() -> int:
         metavar="OVERRIDE",
         help="added to every multirun, e.g. --hydra hydra/launcher=submitit_slurm --hydra hydra.launcher.partition=gpu",
     )
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     try:
+        check_parallel(args.parallel)
         study = load_study(resolve_study_path(args.study, HERE))
         envs = args.env or list(study.environments)
         unknown = [e for e in envs if e not in study.environments]
@@ -46,8 +48,11 @@ def main() -> int:
         return 2
     exports = args.exports or HERE / "results" / study.name / "runs"
     if args.dry_run:
-        for env, config, seeds in plan(study, envs, args.tracking_uri, exports):
+        todo = plan(study, envs, args.tracking_uri, exports)
+        for env, config, seeds in todo:
             print(" ".join(multirun_command(study, env, config, seeds, args.tracking_uri, tuple(args.hydra))))
+        if not todo:
+            print(nothing_to_run(study, envs))
         return 0
     failures = run(study, envs, args.tracking_uri, args.parallel, args.logs, exports, tuple(args.hydra))
     return 1 if failures else 0

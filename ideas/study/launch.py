@@ -7,6 +7,7 @@ import sys
 import time
 from pathlib import Path
 
+from ideas.hyperparameters import ConfigError
 from ideas.study.declaration import Study, matches
 from ideas.study.records import RunRecord, export_finished
 from ideas.study.reuse import ran_with, runs_with_reused, settings
@@ -57,6 +58,24 @@ def plan(
     return todo
 
 
+def declared_runs(study: Study, envs: list[str]) -> int:
+    """How many runs (environment × configuration × seed) the study asks for on ``envs``."""
+    return sum(len(study.seeds_for(env, config)) for env in envs for config in study.configurations_for(env))
+
+
+def nothing_to_run(study: Study, envs: list[str]) -> str:
+    """What the launcher says when every declared run on ``envs`` is done."""
+    n = declared_runs(study, envs)
+    runs = "run" if n == 1 else "runs"
+    return f"all {n} {runs} of {study.name} done (FINISHED in the store or exported), nothing to run"
+
+
+def check_parallel(parallel: int) -> None:
+    """Raise ConfigError unless ``parallel`` (multiruns at a time) is at least 1: with 0 nothing would ever start."""
+    if parallel < 1:
+        raise ConfigError(f"--parallel {parallel}: expected the number of multiruns at a time, 1 or more")
+
+
 def multirun_command(
     study: Study, env: str, config: str, seeds: list[int], tracking_uri: str, hydra_args: tuple[str, ...] = ()
 ) -> list[str]:
@@ -85,8 +104,16 @@ def run(
     hydra_args: tuple[str, ...] = (),
 ) -> int:
     """Run every unfinished (environment, configuration) multirun, ``parallel`` at a time, exporting the
-    finished runs to ``exports`` as each multirun ends; returns the number of failed multiruns."""
+    finished runs to ``exports`` as each multirun ends; returns the number of failed multiruns.
+
+    Raises:
+        ConfigError: ``parallel`` below 1.
+    """
+    check_parallel(parallel)
     queue = plan(study, envs, tracking_uri, exports)
+    if not queue:
+        print(nothing_to_run(study, envs), flush=True)
+        return 0
     log_dir.mkdir(parents=True, exist_ok=True)
     running: list[tuple[str, subprocess.Popen]] = []
     failures = 0
