@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from ideas import algorithms
 from ideas.envs import registry
 from ideas.framework import Framework
+from ideas.hierarchy_settings import HierarchySettings, level_hyperparameters, parse_hierarchy
 from ideas.hyperparameters import ConfigError, flatten, parse
 from ideas.memory_budget import check_memory
 from ideas.settings import RunSettings
@@ -27,17 +28,35 @@ class RunSpec:
     algorithm_hp: Any
     env_name: str
     env_params: Any
+    hierarchy: HierarchySettings = field(default_factory=HierarchySettings)
+    level_hps: tuple[Any, ...] = ()
 
     def params(self, world_size: int) -> dict[str, Any]:
-        """The whole resolved config as ``{dotted key: value}``, keys as typed on the command line."""
+        """The whole resolved config as ``{dotted key: value}``, keys as typed on the command line; the
+        ``hierarchy.*`` keys (and each level's algorithm keys that differ) only for an agent of several levels,
+        so a flat run logs what flat runs always logged."""
         return (
             flatten(self.run)
             | {"algorithm.name": self.algorithm_name}
             | flatten(self.algorithm_hp, "algorithm")
             | {"env.name": self.env_name}
             | flatten(self.env_params, "env")
+            | self.hierarchy_params()
             | {"mpi.world_size": world_size}
         )
+
+    def hierarchy_params(self) -> dict[str, Any]:
+        """``hierarchy.*`` and the per-level algorithm overrides, for an agent of several levels."""
+        if self.hierarchy.levels == 1:
+            return {}
+        base = flatten(self.algorithm_hp, "algorithm")
+        overrides = {
+            f"hierarchy.algorithm.level{i}.{key.removeprefix('algorithm.')}": value
+            for i, hp in enumerate(self.level_hps)
+            for key, value in flatten(hp, "algorithm").items()
+            if value != base[key]
+        }
+        return flatten(self.hierarchy, "hierarchy") | overrides
 
 
 def load_spec(cfg: dict[str, Any]) -> RunSpec:
@@ -49,7 +68,8 @@ def load_spec(cfg: dict[str, Any]) -> RunSpec:
     cfg = {k: v for k, v in cfg.items() if k != "hydra"}
     algo_cfg = dict(_group(cfg, "algorithm"))
     env_cfg = dict(_group(cfg, "env"))
-    run = parse(RunSettings, {k: v for k, v in cfg.items() if k not in ("algorithm", "env")}, "")
+    hierarchy, level_overrides = parse_hierarchy(cfg.get("hierarchy") or {})
+    run = parse(RunSettings, {k: v for k, v in cfg.items() if k not in ("algorithm", "env", "hierarchy")}, "")
     name = algo_cfg.pop("name", None)
     plugin = algo_cfg.pop("plugin", None)
     if not isinstance(name, str):
@@ -62,8 +82,10 @@ def load_spec(cfg: dict[str, Any]) -> RunSpec:
     env_entry = registry.entry(env_name)
     env_params = parse(env_entry.Parameters, env_cfg, "env")
     _check_schedule(run, hp, env_entry.horizon(env_params))
+    hierarchy.horizons(env_entry.horizon(env_params))
+    level_hps = level_hyperparameters(cls, hp, level_overrides, hierarchy.levels)
     check_memory(run, hp, env_entry, env_params)
-    return RunSpec(run, name, cls, hp, env_name, env_params)
+    return RunSpec(run, name, cls, hp, env_name, env_params, hierarchy, level_hps)
 
 
 def spec_from_overrides(overrides: Sequence[str] = (), config_dir: Path = CONFIG_DIR) -> RunSpec:

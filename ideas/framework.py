@@ -1,34 +1,40 @@
-"""The framework base class: environment loop, HER buffer, normalisation, epochs, evaluation and logging.
+"""The framework base class: one level of an agent, and, at the top level, the agent's environment loop.
 
-An algorithm plugin subclasses :class:`Framework`, builds its networks in ``__init__``, and implements
-:meth:`Framework.act` and :meth:`Framework.train`. Everything else (rollouts, relabelling, normalisation,
-MPI synchronisation, MLflow) happens here, so a plugin never touches it.
+An algorithm plugin subclasses :class:`Framework`, builds its networks in ``__init__``, declares the state it
+holds (:meth:`Framework.modules`, :meth:`Framework.optimizers`, :meth:`Framework.estimators`) and implements
+:meth:`Framework.act` and :meth:`Framework.train`. The same plugin class learns every level of an agent
+(``hierarchy.levels``): each instance is one level, with its own HER replay and normalisers; the top level owns
+the envs and runs the loop. Everything else happens in the parts the framework composes, so a plugin never
+touches it: ``ideas/replay.py`` (HER buffer, normalisers, subgoal penalties), ``ideas/hierarchy.py`` (episodes
+through the levels), ``ideas/rollouts.py`` (the envs), ``ideas/training_state.py`` (checkpoint state) and MPI
+(gradients averaged in :meth:`Framework.optimize`).
 """
 
 from __future__ import annotations
 
 import abc
-import hashlib
 import math
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import Any, ClassVar, NamedTuple
+from typing import Any, ClassVar
 
-import gymnasium as gym
 import numpy as np
 import torch
 from torch import nn
 
 from ideas import mpi
-from ideas.her import Episode, HerReplayBuffer
+from ideas.hierarchy import EpisodeRecord, EpisodeRunner
 from ideas.hyperparameters import hyper
+from ideas.level import Level
 from ideas.loop import LoopObserver, LoopState
-from ideas.normalizer import RunningNormalizer
+from ideas.replay import Batch, LevelReplay
+from ideas.rollouts import EnvFactory
 from ideas.settings import RunSettings
+from ideas.training_state import declared_parts, level_state, load_level_state, parameter_digest
 
-RANK_SEED_OFFSET = 1_000
-EVAL_SEED_OFFSET = 100_000
+__all__ = ["Batch", "EnvFactory", "Framework", "FrameworkHyperparameters", "TrainingDiverged"]
+
 SPARSE_REWARD_BOUNDS = (-1.0, 0.0)  # every goal env here: -1 while the goal is missed, 0 once it is reached
 
 
@@ -60,27 +66,6 @@ class FrameworkHyperparameters:
     )
 
 
-class Batch(NamedTuple):
-    """A training batch as tensors on the training device.
-
-    Attributes:
-        inputs: (B, obs_dim + goal_dim), normalised observation and goal at t.
-        actions: (B, act_dim) in [-1, 1].
-        rewards: (B,) for the (possibly relabelled) goal: r_t, or Σ_{i<m} γ^i·r_{t+i} with ``n_step`` = n > 1.
-        next_inputs: (B, obs_dim + goal_dim) at t + m (m = 1, or min(n, T - t)), same goal.
-        discounts: (B,) γ^m, the weight of the bootstrap from ``next_inputs``: γ for one-step returns.
-    """
-
-    inputs: torch.Tensor
-    actions: torch.Tensor
-    rewards: torch.Tensor
-    next_inputs: torch.Tensor
-    discounts: torch.Tensor
-
-
-EnvFactory = Callable[[], gym.Env]
-
-
 class TrainingDiverged(RuntimeError):
     """A loss or a parameter became NaN or infinite."""
 
@@ -96,55 +81,35 @@ def uses_bf16(precision: str, device: torch.device) -> bool:
 
 
 class Framework(abc.ABC):
-    """Base class of every algorithm plugin.
+    """Base class of every algorithm plugin: one level of an agent.
 
     Subclasses declare ``Hyperparameters`` (a dataclass extending :class:`FrameworkHyperparameters`),
-    build their networks in ``__init__`` after calling ``super().__init__``, and implement :meth:`act`,
-    :meth:`train` and :meth:`modules`.
+    build their networks in ``__init__`` after calling ``super().__init__``, declare what they hold in
+    :meth:`modules` and :meth:`optimizers` (and :meth:`estimators`), and implement :meth:`act` and :meth:`train`.
+
+    Attributes a plugin uses: ``hp``, ``run``, ``device``, ``input_dim`` (observation + goal), ``act_dim`` (the
+    env's action at the bottom level, a subgoal above it) and ``space`` (:class:`~ideas.level.LevelSpace`).
     """
 
     Hyperparameters: ClassVar[type] = FrameworkHyperparameters
     # Grad mode of the per-step policy call in the rollouts (A/B: benchmarks/rollout_speed.py).
     rollout_grad_mode: ClassVar[type] = torch.inference_mode
 
-    def __init__(self, make_env: EnvFactory, hp: FrameworkHyperparameters, run: RunSettings) -> None:
+    def __init__(self, level: Level, hp: FrameworkHyperparameters, run: RunSettings) -> None:
         self.hp = hp
         self.run = run
+        self.space = level.space
         self.device = torch.device(run.device)
         self.bf16 = uses_bf16(run.precision, self.device)
-        self.rank = mpi.rank()
         self.world_size = mpi.world_size()
-        # Every worker draws its own exploration noise; the weights are broadcast from rank 0 in learn().
-        torch.manual_seed(run.seed + RANK_SEED_OFFSET * self.rank)
-        self.rng = np.random.default_rng(run.seed + RANK_SEED_OFFSET * self.rank)
-        self.env = make_env()
-        self.eval_env = make_env()
-        self._env_seed: int | None = run.seed + RANK_SEED_OFFSET * self.rank
-        self._eval_seed: int | None = self._env_seed + EVAL_SEED_OFFSET
-        self.env.action_space.seed(self._env_seed)
-        spaces = self.env.observation_space
-        self.obs_dim = spaces["observation"].shape[0]
-        self.goal_dim = spaces["desired_goal"].shape[0]
-        self.act_dim = self.env.action_space.shape[0]
+        self.rng = level.rng
+        self.obs_dim, self.goal_dim, self.act_dim = self.space.obs_dim, self.space.goal_dim, self.space.act_dim
         self.input_dim = self.obs_dim + self.goal_dim
-        self.horizon = self.env.spec.max_episode_steps
-        self.obs_norm = RunningNormalizer(self.obs_dim, clip=hp.norm_clip)
-        self.goal_norm = RunningNormalizer(self.goal_dim, clip=hp.norm_clip)
-        reward_fn = self.env.unwrapped.compute_reward
-        self.buffer = HerReplayBuffer(
-            capacity=hp.buffer_size,
-            horizon=self.horizon,
-            obs_dim=self.obs_dim,
-            goal_dim=self.goal_dim,
-            act_dim=self.act_dim,
-            her_k=hp.her_k,
-            reward_fn=lambda achieved, desired: reward_fn(achieved, desired, None),
-            rng=self.rng,
-            priority=hp.her_priority,
-            dt=float(getattr(self.env.unwrapped, "dt", 1.0)),
-            n_step=hp.n_step,
-            gamma=hp.gamma,
-        )
+        self.replay = LevelReplay(self.space, hp, level.rng, self.device)
+        # The levels bottom-up (this one last); only the top level runs episodes and the loop.
+        self.levels: list[Framework] = [*(level.below.levels if level.below else []), self]
+        self.envs = level.envs
+        self.episodes = EpisodeRunner(self.levels, level.envs, level.hierarchy, level.rng) if level.envs else None
         self.loop = LoopState()
         self.stop_requested = False
 
@@ -159,7 +124,17 @@ class Framework(abc.ABC):
 
     @abc.abstractmethod
     def modules(self) -> dict[str, nn.Module]:
-        """Every module holding trained state (networks, target networks, temperature), by name."""
+        """Every module holding trained state (networks, target networks, temperature), by name: checkpointed,
+        broadcast from rank 0 at the start and compared across workers at the end."""
+
+    @abc.abstractmethod
+    def optimizers(self) -> dict[str, torch.optim.Optimizer]:
+        """Every optimiser, by name (checkpointed)."""
+
+    def estimators(self) -> dict[str, Any]:
+        """Any other state with ``state_dict`` / ``load_state_dict`` (a running estimate of the plugin's), by
+        name (checkpointed)."""
+        return {}
 
     def policy_state(self) -> dict[str, torch.Tensor]:
         """The plugin's weights a deployed policy needs (the framework adds the normalisers)."""
@@ -171,16 +146,25 @@ class Framework(abc.ABC):
         a plugin that adds a bonus to the reward widens it."""
         return SPARSE_REWARD_BOUNDS
 
+    def return_range(self) -> tuple[float, float]:
+        """The range of the level's values: [r_min/(1-γ), r_max/(1-γ)] for a flat agent; in a hierarchy
+        HAC's bound over the level's horizon H, [H·r_min, H·r_max] (with the sparse reward [-H, 0], which
+        also holds the subgoal-test penalty -H)."""
+        low, high = self.reward_bounds()
+        if self.space.in_hierarchy:
+            return low * self.space.horizon, high * self.space.horizon
+        return low / (1.0 - self.hp.gamma), high / (1.0 - self.hp.gamma)
+
     def clip_to_return_range(self, target: torch.Tensor) -> torch.Tensor:
-        """A TD target (B,) clipped to [r_min/(1-γ), r_max/(1-γ)] if ``clip_target``, else unchanged.
+        """A TD target (B,) clipped to :meth:`return_range` if ``clip_target`` or in a hierarchy, else unchanged.
 
         No discounted sum of rewards in [r_min, r_max] leaves that range, so a critic that bootstraps from
         values outside it over- or underestimates without bound; the clip stops that feedback. A soft value's
         entropy term can leave the range by α·|log π|/(1-γ); the clip gives that up.
         """
-        if not self.hp.clip_target:
+        if not (self.hp.clip_target or self.space.in_hierarchy):
             return target
-        low, high = (bound / (1.0 - self.hp.gamma) for bound in self.reward_bounds())
+        low, high = self.return_range()
         return target.clamp(low, high)
 
     def optimize(self, optimizer: torch.optim.Optimizer, loss: torch.Tensor) -> None:
@@ -191,7 +175,25 @@ class Framework(abc.ABC):
             mpi.average_gradients(p for group in optimizer.param_groups for p in group["params"])
         optimizer.step()
 
-    # ----------------------------------------------------------------- the loop
+    # ----------------------------------------------------------------- acting
+    def policy_action(self, observation: np.ndarray, goal: np.ndarray, deterministic: bool) -> np.ndarray:
+        """The level's action in [-1, 1] for one env observation vector and (sub)goal."""
+        inputs = self.replay.inputs(observation, goal)
+        with self.rollout_grad_mode():
+            action = self.act(torch.from_numpy(inputs).to(self.device).unsqueeze(0), deterministic)
+        return action.squeeze(0).cpu().numpy()
+
+    def exploration_action(self, observation: np.ndarray, goal: np.ndarray) -> np.ndarray:
+        """A rollout action: uniform in [-1, 1] with probability ``hp.random_eps``, else the policy's sample."""
+        if self.hp.random_eps > 0.0 and self.rng.random() < self.hp.random_eps:
+            return self.rng.uniform(-1.0, 1.0, self.act_dim).astype(np.float32)
+        return self.policy_action(observation, goal, deterministic=False)
+
+    def test_action(self, obs: dict[str, np.ndarray]) -> np.ndarray:
+        """A flat agent's deterministic action in the env's action box, as in the test episodes."""
+        return self.space.to_box(self.policy_action(obs["observation"], obs["desired_goal"], deterministic=True))
+
+    # ----------------------------------------------------------------- the loop (top level)
     def learn(self, observer: LoopObserver | None = None) -> list[dict[str, float]]:
         """Train until ``run.n_epochs`` epochs (or early stopping); returns the per-epoch metrics.
 
@@ -201,9 +203,8 @@ class Framework(abc.ABC):
         """
         observer = observer or LoopObserver()
         loop = self.loop
-        mpi.broadcast_tensors(self._all_tensors())
-        episodes_per_epoch = self.run.epoch_steps // self.horizon
-        updates_per_episode = max(1, round(self.hp.updates_per_step * self.horizon))
+        mpi.broadcast_tensors(self.synced_tensors())
+        episodes_per_epoch = self.run.epoch_steps // self.envs.episode_steps
         observer.started(loop)
         while loop.epoch < self.run.n_epochs and not self._stopped_early():
             start = time.perf_counter()
@@ -212,29 +213,50 @@ class Framework(abc.ABC):
                     loop.epoch_seconds += time.perf_counter() - start
                     observer.stopping(loop)
                     raise KeyboardInterrupt
-                self._store(self.collect_episode())
-                for _ in range(updates_per_episode):
-                    self._update()
+                self._learn_from(self.collect_episode())
                 loop.episode_in_epoch += 1
-                observer.episode_done(loop, self.horizon * self.world_size)
+                observer.episode_done(loop, self.envs.episode_steps * self.world_size)
             loop.epoch_seconds += time.perf_counter() - start
-            metrics = self._finish_epoch(episodes_per_epoch * updates_per_episode, episodes_per_epoch)
+            metrics = self._finish_epoch(episodes_per_epoch)
             observer.epoch_done(loop, metrics)
         return loop.history
 
-    def _update(self) -> None:
-        """One plugin update on a fresh batch; its metrics are summed into the epoch's."""
-        with torch.autocast(self.device.type, dtype=torch.bfloat16, enabled=self.bf16):
-            metrics = self.train(self.sample_batch())
-        sums = self.loop.sums
-        for key, value in metrics.items():
-            sums[key] = sums.get(key, 0.0) + value.detach().float()
+    def collect_episode(self) -> EpisodeRecord:
+        """Run one exploring episode through the levels in this worker's training env."""
+        record = self.episodes.train_episode()
+        self.loop.env_steps += self.envs.episode_steps * self.world_size
+        return record
 
-    def _finish_epoch(self, n_updates: int, n_episodes: int) -> dict[str, float]:
+    def _learn_from(self, record: EpisodeRecord) -> None:
+        """Store every level's attempts, then give each level the updates its new transitions are owed."""
+        for level, attempts in zip(self.levels, record.attempts, strict=True):
+            for attempt in attempts:
+                level.replay.store(attempt)
+        for name, count in record.subgoal_counts.items():
+            self.loop.subgoal_counts[name] = self.loop.subgoal_counts.get(name, 0.0) + count
+        for level, attempts in zip(self.levels, record.attempts, strict=True):
+            transitions = len(attempts) * level.space.horizon
+            for _ in range(self.loop.owed_updates(level.space.index, level.hp.updates_per_step * transitions)):
+                self._update(level)
+
+    def _update(self, level: Framework) -> None:
+        """One update of ``level`` on a fresh batch; its metrics are summed into the epoch's."""
+        with torch.autocast(self.device.type, dtype=torch.bfloat16, enabled=self.bf16):
+            metrics = level.train(level.sample_batch())
+        self.loop.add_update(self._metric_prefix(level), metrics)
+
+    def sample_batch(self) -> Batch:
+        """A relabelled, normalised batch of ``hp.batch_size`` transitions of this level as tensors."""
+        return self.replay.sample(self.hp.batch_size)
+
+    def _metric_prefix(self, level: Framework) -> str:
+        return f"{level.space.name}/" if self.space.in_hierarchy else "train/"
+
+    def _finish_epoch(self, n_episodes: int) -> dict[str, float]:
         """Average the epoch's train metrics, evaluate, check for divergence, reset the epoch counters."""
         loop = self.loop
         loop.epoch += 1
-        metrics = {f"train/{k}": float(v) / n_updates for k, v in loop.sums.items()}
+        metrics = loop.train_metrics() | self._subgoal_metrics()
         bad = [k for k, v in metrics.items() if not math.isfinite(v)]
         if bad or not self._parameters_finite():
             what = ", ".join(bad) if bad else "a network parameter"
@@ -244,11 +266,27 @@ class Framework(abc.ABC):
         metrics["time/eval_seconds"] = time.perf_counter() - start
         metrics["time/env_steps"] = float(loop.env_steps)
         # Training throughput: env steps of all workers per second of rollouts and updates (evaluation excluded).
-        metrics["time/steps_per_s"] = n_episodes * self.horizon * self.world_size / loop.epoch_seconds
+        metrics["time/steps_per_s"] = n_episodes * self.envs.episode_steps * self.world_size / loop.epoch_seconds
         metrics["time/epoch"] = float(loop.epoch)
         loop.history.append(metrics)
         loop.streak = loop.streak + 1 if self._reached_goal(metrics) else 0
         loop.start_epoch()
+        return metrics
+
+    def _subgoal_metrics(self) -> dict[str, float]:
+        """Per level above the bottom, over all workers' training episodes of the epoch: the share of subgoals
+        reached, the share tested, and the share of tested subgoals missed (each penalised)."""
+        if not self.space.in_hierarchy:
+            return {}
+        names = [f"level{i}/{what}" for i in range(1, len(self.levels)) for what in COUNTED]
+        totals = mpi.allreduce_sum(np.array([self.loop.subgoal_counts.get(n, 0.0) for n in names], np.float64))
+        counts = dict(zip(names, totals, strict=True))
+        metrics = {}
+        for i in range(1, len(self.levels)):
+            proposed, tested = counts[f"level{i}/subgoals"], counts[f"level{i}/tested"]
+            metrics[f"level{i}/subgoal_success_rate"] = counts[f"level{i}/reached"] / max(proposed, 1.0)
+            metrics[f"level{i}/subgoal_test_share"] = tested / max(proposed, 1.0)
+            metrics[f"level{i}/tested_missed_rate"] = counts[f"level{i}/penalties"] / max(tested, 1.0)
         return metrics
 
     def _stopped_early(self) -> bool:
@@ -261,33 +299,11 @@ class Framework(abc.ABC):
         return bool(mpi.allreduce_max(np.array([float(self.stop_requested)]))[0])
 
     def _parameters_finite(self) -> bool:
-        return all(bool(torch.isfinite(t).all()) for t in self._all_tensors() if t.is_floating_point())
+        return all(bool(torch.isfinite(t).all()) for t in self.synced_tensors() if t.is_floating_point())
 
     def _reached_goal(self, metrics: dict[str, float]) -> bool:
         threshold = self.run.early_stop.success_rate
         return threshold is not None and metrics["test/success_rate"] >= threshold
-
-    def collect_episode(self) -> Episode:
-        """Run one stochastic episode of T steps in this worker's training env."""
-        obs, _ = self.env.reset(seed=self._env_seed)
-        self._env_seed = None
-        observations, achieved, desired, actions = [obs["observation"]], [obs["achieved_goal"]], [], []
-        for _ in range(self.horizon):
-            action = self.exploration_action(obs)
-            desired.append(obs["desired_goal"])
-            actions.append(action)
-            obs, _, terminated, _, _ = self.env.step(self.to_env_action(action))
-            observations.append(obs["observation"])
-            achieved.append(obs["achieved_goal"])
-            if terminated:
-                raise RuntimeError("goal-conditioned envs must run to their time limit; this one terminated early")
-        self.loop.env_steps += self.horizon * self.world_size
-        return Episode(
-            observations=np.asarray(observations, np.float32),
-            achieved_goals=np.asarray(achieved, np.float32),
-            desired_goals=np.asarray(desired, np.float32),
-            actions=np.asarray(actions, np.float32),
-        )
 
     def evaluate(self) -> dict[str, float]:
         """Deterministic test episodes on every worker; success is ``info['is_success']`` at the final step.
@@ -296,122 +312,62 @@ class Framework(abc.ABC):
         """
         successes, returns = 0.0, 0.0
         for _ in range(self.run.eval_episodes):
-            obs, _ = self.eval_env.reset(seed=self._eval_seed)
-            self._eval_seed = None
-            total, info = 0.0, {}
-            for _ in range(self.horizon):
-                action = self.policy_action(obs, deterministic=True)
-                obs, reward, _, _, info = self.eval_env.step(self.to_env_action(action))
-                total += float(reward)
-            successes += float(info.get("is_success", 0.0))
+            success, total = self.episodes.test_episode()
+            successes += success
             returns += total
         sums = mpi.allreduce_sum(np.array([successes, returns, self.run.eval_episodes], np.float64))
         return {"test/success_rate": sums[0] / sums[2], "test/mean_return": sums[1] / sums[2]}
 
-    def sample_batch(self) -> Batch:
-        """A relabelled, normalised batch of ``hp.batch_size`` transitions as tensors."""
-        t = self.buffer.sample(self.hp.batch_size)
-        goals = self.goal_norm(t.goals)
-        inputs = np.concatenate([self.obs_norm(t.observations), goals], axis=1)
-        next_inputs = np.concatenate([self.obs_norm(t.next_observations), goals], axis=1)
-        arrays = (inputs, t.actions, t.rewards, next_inputs, t.discounts)
-        return Batch(*(torch.from_numpy(a).to(self.device) for a in arrays))
-
-    # ----------------------------------------------------------------- helpers
-    def _store(self, episode: Episode) -> None:
-        self.buffer.store(episode)
-        self.obs_norm.update(episode.observations)
-        self.goal_norm.update(np.concatenate([episode.desired_goals, episode.achieved_goals]))
-
-    def policy_action(self, obs: dict[str, np.ndarray], deterministic: bool) -> np.ndarray:
-        """The policy's action in [-1, 1] for one env observation dict."""
-        inputs = np.concatenate([self.obs_norm(obs["observation"]), self.goal_norm(obs["desired_goal"])])
-        with self.rollout_grad_mode():
-            action = self.act(torch.from_numpy(inputs).to(self.device).unsqueeze(0), deterministic)
-        return action.squeeze(0).cpu().numpy()
-
-    def exploration_action(self, obs: dict[str, np.ndarray]) -> np.ndarray:
-        """A rollout action: uniform in [-1, 1] with probability ``hp.random_eps``, else the policy's sample."""
-        if self.hp.random_eps > 0.0 and self.rng.random() < self.hp.random_eps:
-            return self.rng.uniform(-1.0, 1.0, self.act_dim).astype(np.float32)
-        return self.policy_action(obs, deterministic=False)
-
-    def test_action(self, obs: dict[str, np.ndarray]) -> np.ndarray:
-        """The deterministic policy's action in the env's action box, as in the test episodes."""
-        return self.to_env_action(self.policy_action(obs, deterministic=True))
-
     @property
     def test_seed(self) -> int:
         """The reset seed of this worker's first test episode."""
-        return self.run.seed + RANK_SEED_OFFSET * self.rank + EVAL_SEED_OFFSET
+        return self.envs.first_test_seed
 
-    def deployment_state(self) -> dict[str, dict[str, torch.Tensor]]:
-        """What a deployed policy needs: :meth:`policy_state` and the observation and goal normalisers."""
-        norms = {
-            f"{name}.{key}": torch.as_tensor(value)
-            for name, norm in (("obs_norm", self.obs_norm), ("goal_norm", self.goal_norm))
-            for key, value in norm.state_dict().items()
-        }
-        return {"policy": self.policy_state(), "normalizers": norms}
-
-    def to_env_action(self, action: np.ndarray) -> np.ndarray:
-        """Map a policy action in [-1, 1] to the env's action box."""
-        space = self.env.action_space
-        return np.clip(space.low + (action + 1.0) * 0.5 * (space.high - space.low), space.low, space.high)
+    def deployment_state(self) -> dict[str, Any]:
+        """What a deployed policy needs: each level's :meth:`policy_state` and normalisers (bottom-up); for a
+        flat agent the one level's ``policy`` and ``normalizers``."""
+        states = [{"policy": lvl.policy_state(), "normalizers": lvl.replay.normalizer_state()} for lvl in self.levels]
+        return states[0] if len(states) == 1 else {"levels": states}
 
     # ----------------------------------------------------------------- checkpoint state
-    def stateful_parts(self) -> dict[str, Any]:
-        """Every attribute with ``state_dict``/``load_state_dict`` (networks, optimisers, normalisers, a
-        plugin's own estimators), by attribute name; the replay buffer is handled on its own."""
-        return {
-            name: value
-            for name, value in vars(self).items()
-            if name not in ("buffer", "loop") and hasattr(value, "state_dict") and hasattr(value, "load_state_dict")
-        }
+    def synced_tensors(self) -> Iterable[torch.Tensor]:
+        """Every declared module's parameters and buffers, of every level (broadcast, digested, checked)."""
+        for level in self.levels:
+            for module in level.modules().values():
+                yield from module.parameters()
+                yield from module.buffers()
 
     def training_state(self, include_buffer: bool) -> dict[str, Any]:
-        """The whole state needed to continue training exactly: parts, RNGs, loop position, buffer."""
-        state = {
-            "parts": {name: part.state_dict() for name, part in self.stateful_parts().items()},
-            "rng": {
-                "torch": torch.get_rng_state(),
-                "numpy": self.rng.bit_generator.state,
-                "env": self.env.unwrapped.np_random.bit_generator.state,
-                "eval_env": self.eval_env.unwrapped.np_random.bit_generator.state,
-                "env_seed": self._env_seed,
-                "eval_seed": self._eval_seed,
-            },
+        """The whole state needed to continue training exactly: every level's declared parts and replay,
+        the random streams, the loop position."""
+        return {
+            "levels": [level_state(level, include_buffer) for level in self.levels],
+            "rng": {"torch": torch.get_rng_state(), "numpy": self.rng.bit_generator.state, **self.envs.state_dict()},
             "loop": self.loop.state_dict(),
         }
-        if include_buffer:
-            state["buffer"] = self.buffer.state_dict()
-        return state
 
     def load_training_state(self, state: dict[str, Any], worker_state: bool = True) -> None:
         """Restore :meth:`training_state`; without ``worker_state`` only the shared parts and the loop
         position (other MPI ranks: their own buffers and random streams start afresh)."""
-        for name, part in self.stateful_parts().items():
-            part.load_state_dict(state["parts"][name])
+        if len(state["levels"]) != len(self.levels):
+            raise ValueError(f"the checkpoint has {len(state['levels'])} level(s), this agent {len(self.levels)}")
+        for level, saved in zip(self.levels, state["levels"], strict=True):
+            load_level_state(level, saved, worker_state)
         self.loop = LoopState.from_state_dict(state["loop"])
         if not worker_state:
             return
         rng = state["rng"]
         torch.set_rng_state(rng["torch"])
         self.rng.bit_generator.state = rng["numpy"]
-        self.env.unwrapped.np_random.bit_generator.state = rng["env"]
-        self.eval_env.unwrapped.np_random.bit_generator.state = rng["eval_env"]
-        self._env_seed, self._eval_seed = rng["env_seed"], rng["eval_seed"]
-        if "buffer" in state:
-            self.buffer.load_state_dict(state["buffer"])
+        self.envs.load_state_dict(rng)
 
     def parameter_digest(self) -> str:
         """SHA-256 of every trained tensor's bytes: equal on all workers when they are in sync."""
-        digest = hashlib.sha256()
-        for tensor in self._all_tensors():
-            digest.update(tensor.detach().cpu().contiguous().numpy().tobytes())
-        return digest.hexdigest()
+        return parameter_digest(self.synced_tensors())
 
-    def _all_tensors(self) -> Iterable[torch.Tensor]:
-        for module in self.modules().values():
-            yield from module.parameters()
-            yield from module.buffers()
+    def declared_parts(self) -> dict[str, Any]:
+        """This level's declared state: modules, optimisers and estimators, by name."""
+        return declared_parts(self)
+
+
+COUNTED = ("subgoals", "reached", "tested", "penalties")

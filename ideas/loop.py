@@ -7,6 +7,7 @@ runner implements it once (checkpoint, then MLflow, then the progress bar).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, fields
 from typing import Any
 
@@ -21,10 +22,14 @@ class LoopState:
         env_steps: env steps of all workers so far.
         epoch: finished epochs.
         episode_in_epoch: training episodes collected in the current epoch.
-        sums: per train-metric sums over the current epoch's updates (0-d tensors).
+        sums: per train-metric sums over the current epoch's updates (0-d tensors), keyed ``<prefix><key>``.
         epoch_seconds: rollout and update seconds of the current epoch (evaluation excluded).
         history: the metrics of every finished epoch.
         streak: consecutive evaluations at or above the early-stopping threshold.
+        update_credit: per level, the fraction of an update owed but not yet taken (``updates_per_step`` times
+            the transitions stored, carried across episodes so that any rate is honoured on average).
+        update_counts: per metric prefix (``train/`` or ``level<i>/``), the updates of the current epoch.
+        subgoal_counts: per ``level<i>/<what>``, the subgoals of the current epoch's training episodes.
     """
 
     env_steps: int = 0
@@ -34,6 +39,27 @@ class LoopState:
     epoch_seconds: float = 0.0
     history: list[dict[str, float]] = field(default_factory=list)
     streak: int = 0
+    update_credit: dict[int, float] = field(default_factory=dict)
+    update_counts: dict[str, int] = field(default_factory=dict)
+    subgoal_counts: dict[str, float] = field(default_factory=dict)
+
+    def owed_updates(self, level: int, earned: float) -> int:
+        """Add ``earned`` updates to ``level``'s credit and take the whole ones: how many updates to run now."""
+        credit = self.update_credit.get(level, 0.0) + earned
+        whole = math.floor(credit + 1e-9)
+        self.update_credit[level] = credit - whole
+        return whole
+
+    def add_update(self, prefix: str, metrics: dict[str, torch.Tensor]) -> None:
+        """Sum one update's metrics into the epoch's, as ``<prefix><key>``."""
+        self.update_counts[prefix] = self.update_counts.get(prefix, 0) + 1
+        for key, value in metrics.items():
+            name = prefix + key
+            self.sums[name] = self.sums.get(name, 0.0) + value.detach().float()
+
+    def train_metrics(self) -> dict[str, float]:
+        """The epoch's metric sums averaged over its updates of the same prefix."""
+        return {name: float(total) / self.update_counts[_prefix(name)] for name, total in self.sums.items()}
 
     def state_dict(self) -> dict[str, Any]:
         """Every field by name (containers copied), as written into the checkpoint's ``loop`` entry."""
@@ -51,6 +77,11 @@ class LoopState:
     def start_epoch(self) -> None:
         """Reset the per-epoch counters once an epoch is finished."""
         self.episode_in_epoch, self.sums, self.epoch_seconds = 0, {}, 0.0
+        self.update_counts, self.subgoal_counts = {}, {}
+
+
+def _prefix(name: str) -> str:
+    return name[: name.index("/") + 1]
 
 
 def _copied(value: Any) -> Any:

@@ -12,8 +12,9 @@ from dataclasses import dataclass
 import torch
 from torch import nn
 
-from ideas.framework import Batch, EnvFactory, Framework, FrameworkHyperparameters
+from ideas.framework import Batch, Framework, FrameworkHyperparameters
 from ideas.hyperparameters import hyper
+from ideas.level import Level
 from ideas.networks import CriticEnsemble, SquashedGaussianActor
 from ideas.settings import RunSettings
 
@@ -50,8 +51,8 @@ class SAC(Framework):
     Hyperparameters = SACHyperparameters
     hp: SACHyperparameters
 
-    def __init__(self, make_env: EnvFactory, hp: SACHyperparameters, run: RunSettings) -> None:
-        super().__init__(make_env, hp, run)
+    def __init__(self, level: Level, hp: SACHyperparameters, run: RunSettings) -> None:
+        super().__init__(level, hp, run)
         self.actor = SquashedGaussianActor(self.input_dim, self.act_dim, hp.hidden).to(self.device)
         self.critics = CriticEnsemble(hp.n_critics, self.input_dim, self.act_dim, hp.hidden).to(self.device)
         self.target_critics = copy.deepcopy(self.critics).requires_grad_(False)
@@ -70,6 +71,14 @@ class SAC(Framework):
             "temperature": self.temperature,
         }
 
+    def optimizers(self) -> dict[str, torch.optim.Optimizer]:
+        """The actor's, the critics' and the temperature's Adam."""
+        return {
+            "actor_optimizer": self.actor_optimizer,
+            "critic_optimizer": self.critic_optimizer,
+            "alpha_optimizer": self.alpha_optimizer,
+        }
+
     def policy_state(self) -> dict[str, torch.Tensor]:
         """The actor's weights."""
         return {f"actor.{k}": v for k, v in self.actor.state_dict().items()}
@@ -79,10 +88,14 @@ class SAC(Framework):
         return self.actor(inputs, deterministic)[0]
 
     def train(self, batch: Batch) -> dict[str, torch.Tensor]:
-        """One SAC update: critics on the soft TD target (clipped if ``clip_target``), then actor and α, then the
-        target critics."""
+        """One SAC update on the soft TD target of eq. (8)."""
         next_q, next_log_prob = self.next_action_values(batch.next_inputs)
-        target = self.soft_target(batch.rewards, batch.discounts, next_q, next_log_prob)
+        return self.update(batch, self.soft_target(batch.rewards, batch.discounts, next_q, next_log_prob))
+
+    def update(self, batch: Batch, target: torch.Tensor) -> dict[str, torch.Tensor]:
+        """SAC's update sequence for a TD target (B,): the critics towards it (clipped to the return range where
+        :meth:`~ideas.framework.Framework.clip_to_return_range` clips), then actor and α, then the target
+        critics. A plugin that changes only the target computes it and calls this."""
         metrics = self.update_critics(batch, self.clip_to_return_range(target))
         metrics |= self.update_actor_and_temperature(batch)
         self.update_target_critics()

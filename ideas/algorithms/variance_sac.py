@@ -7,7 +7,9 @@ equation numbers are the paper's). With N target critics Q̄_i and a' ~ π(·|s'
 * eq. (10) y = (1 - λ)·r + γ·(min_i Q̄_i(s', a') - α·log π(a'|s')) + λ·S
 * eq. (11) y = r + γ·min_i Q̄_i(s', a') + (1 - λ)·γ·α·H + λ·S,  H ≈ -log π(a'|s')
 
-Only :meth:`VarianceSAC.train` differs from SAC; everything else is inherited.
+What differs from SAC: :meth:`VarianceSAC.train` (the target), the hyperparameters it adds, the Var_min /
+Var_max estimates it keeps (declared in :meth:`VarianceSAC.estimators`, so they are checkpointed) and the reward
+bounds the bonus widens (:meth:`VarianceSAC.reward_bounds`). SAC's update sequence is inherited.
 """
 
 from __future__ import annotations
@@ -19,8 +21,9 @@ import torch
 
 from ideas import mpi
 from ideas.algorithms.sac import SAC, SACHyperparameters
-from ideas.framework import Batch, EnvFactory
+from ideas.framework import Batch
 from ideas.hyperparameters import hyper
+from ideas.level import Level
 from ideas.settings import RunSettings
 
 EPS = 1e-8
@@ -97,9 +100,13 @@ class VarianceSAC(SAC):
     Hyperparameters = VarianceSACHyperparameters
     hp: VarianceSACHyperparameters
 
-    def __init__(self, make_env: EnvFactory, hp: VarianceSACHyperparameters, run: RunSettings) -> None:
-        super().__init__(make_env, hp, run)
+    def __init__(self, level: Level, hp: VarianceSACHyperparameters, run: RunSettings) -> None:
+        super().__init__(level, hp, run)
         self.variance_range = VarianceRange(hp.var_momentum)
+
+    def estimators(self) -> dict[str, VarianceRange]:
+        """The running Var_min / Var_max of eq. (9)."""
+        return {"variance_range": self.variance_range}
 
     def train(self, batch: Batch) -> dict[str, torch.Tensor]:
         """One update with the curious TD target of eq. (10) or eq. (11)."""
@@ -108,16 +115,12 @@ class VarianceSAC(SAC):
         self.variance_range.update(variance)
         curiosity = self.variance_range.normalise(variance)
         target = self.curious_target(batch.rewards, batch.discounts, next_q, next_log_prob, curiosity)
-        metrics = self.update_critics(batch, self.clip_to_return_range(target))
-        metrics |= self.update_actor_and_temperature(batch)
-        self.update_target_critics()
-        metrics |= {
+        return self.update(batch, target) | {
             "q_variance": variance.mean(),
             "curiosity_S": curiosity.mean(),
             "var_min": torch.tensor(self.variance_range.low),
             "var_max": torch.tensor(self.variance_range.high),
         }
-        return metrics
 
     def reward_bounds(self) -> tuple[float, float]:
         """The range of one step's reward with the bonus S in [0, 1]: (1-λ)·r + λ·S (eq. 10) or r + λ·S (eq. 11);

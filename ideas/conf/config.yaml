@@ -21,6 +21,12 @@ mlflow:
 checkpoint:
   buffer: true           # include the replay buffer in checkpoint.pt (exact resume)
 resume: null             # a run directory or MLflow run id to continue
+hierarchy:                 # HAC levels (ideas/hierarchy.py); an env's config may bring them (env=AntFourRooms)
+  levels: 1                # 1: a flat agent
+  time_scales: []          # H of each level above the bottom, bottom-up, e.g. [25] with levels=2
+  subgoal_test_rate: 0.3   # levels below try a subgoal without exploration noise; a miss costs the proposer -H
+  subgoal_noise: 0.1       # std of the Gaussian noise on training subgoals (policy units, [-1, 1])
+  algorithm: {}            # per-level algorithm keys: +hierarchy.algorithm.level1.lam=0.1 (level0 = bottom)
 early_stop:
   success_rate: null     # e.g. 0.95 to stop once reached
   patience: 1

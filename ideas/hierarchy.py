@@ -1,0 +1,241 @@
+"""Episodes through the levels of an agent, with HAC's three kinds of transitions (Levy et al., ICLR 2019).
+
+Level i > 0 proposes a subgoal and gives level i - 1 exactly H_i actions to reach it; the bottom level acts
+in the env. From every attempt the runner records, per level:
+
+* **hindsight action transitions**: an upper level's action is the subgoal it proposed if the level below
+  reached it, otherwise the subgoal the level below actually reached, so the upper level learns as if the
+  levels below were already optimal;
+* **hindsight goal transitions**: every level's attempts are whole HER episodes (``ideas/her.py``), relabelled
+  at sample time with the level's ``her_k`` and ``her_priority``;
+* **subgoal testing**: with probability ``subgoal_test_rate`` the levels below try a subgoal without
+  exploration noise; if they miss it, the proposing level keeps a penalty transition (reward -H, no
+  bootstrap, ``ideas/replay.py``).
+
+A flat agent (one level) is the bottom level acting for the whole episode: the same episodes as ever.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import torch
+
+from ideas import mpi
+from ideas.her import Episode
+from ideas.hierarchy_settings import HierarchySettings
+from ideas.level import Level, LevelSpace
+from ideas.rollouts import RANK_SEED_OFFSET, EnvFactory, TrainingEnvs, goal_box
+from ideas.training_state import check_declared
+
+if TYPE_CHECKING:
+    from ideas.framework import Framework
+    from ideas.settings import RunSettings
+
+Observation = dict[str, np.ndarray]
+
+
+@dataclass
+class EpisodeRecord:
+    """What one training episode left: each level's attempts as HER episodes (bottom-up) and, per level above
+    the bottom, how many subgoals it proposed, how many were reached, tested, and missed under test."""
+
+    attempts: list[list[Episode]]
+    subgoal_counts: dict[str, float] = field(default_factory=dict)
+
+    def count(self, level: int, what: str) -> None:
+        """Add one to ``level<i>/<what>``."""
+        key = f"level{level}/{what}"
+        self.subgoal_counts[key] = self.subgoal_counts.get(key, 0.0) + 1.0
+
+
+class EpisodeRunner:
+    """Runs training and test episodes through ``levels`` (bottom-up) in a worker's envs."""
+
+    def __init__(self, levels: Sequence[Framework], envs: TrainingEnvs, settings: HierarchySettings,
+                 rng: np.random.Generator) -> None:
+        self.levels = list(levels)
+        self.envs = envs
+        self.settings = settings
+        self.rng = rng
+
+    def train_episode(self) -> EpisodeRecord:
+        """One exploring episode in the training env, every level's attempts recorded."""
+        record = EpisodeRecord([[] for _ in self.levels])
+        obs = self.envs.reset_train()
+        top = len(self.levels) - 1
+        self._attempt(top, obs, obs["desired_goal"], _Stepper(self.envs.train), noise=True, record=record)
+        return record
+
+    def test_episode(self) -> tuple[float, float]:
+        """One deterministic episode in the test env: (success at its final step, sum of its rewards)."""
+        stepper = _Stepper(self.envs.test)
+        obs = self.envs.reset_test()
+        self._attempt(len(self.levels) - 1, obs, obs["desired_goal"], stepper, noise=False, record=None)
+        return float(stepper.info.get("is_success", 0.0)), stepper.total_reward
+
+    def policy(self) -> Callable[[Observation], np.ndarray]:
+        """A deterministic per-step policy for one test episode (env observation -> env action), keeping each
+        level's current subgoal for its time scale; ``subgoals`` of the returned function's owner is updated
+        at every step (for drawing them)."""
+        return _SteppedPolicy(self)
+
+    # ----------------------------------------------------------------- one attempt of one level
+    def _attempt(self, index: int, obs: Observation, goal: np.ndarray, stepper: _Stepper, noise: bool,
+                 record: EpisodeRecord | None) -> Observation:
+        """Level ``index`` tries to reach ``goal`` in its horizon; returns the observation it ends in."""
+        level = self.levels[index]
+        space = level.space
+        observations, achieved, desired, actions = [obs["observation"]], [obs["achieved_goal"]], [], []
+        for _ in range(space.horizon):
+            desired.append(goal)
+            if index == 0:
+                action = level.exploration_action(obs["observation"], goal) if noise else self._greedy(level, obs, goal)
+                obs = stepper.step(space.to_box(action))
+            else:
+                obs, action = self._subgoal_step(index, obs, goal, stepper, noise, record)
+            actions.append(action)
+            observations.append(obs["observation"])
+            achieved.append(obs["achieved_goal"])
+        if record is not None:
+            record.attempts[index].append(
+                Episode(
+                    observations=np.asarray(observations, np.float32),
+                    achieved_goals=np.asarray(achieved, np.float32),
+                    desired_goals=np.asarray(desired, np.float32),
+                    actions=np.asarray(actions, np.float32),
+                )
+            )
+        return obs
+
+    def _subgoal_step(self, index: int, obs: Observation, goal: np.ndarray, stepper: _Stepper, noise: bool,
+                      record: EpisodeRecord | None) -> tuple[Observation, np.ndarray]:
+        """Level ``index`` proposes a subgoal, the level below tries it; returns the observation after the try
+        and the level's hindsight action."""
+        level = self.levels[index]
+        space = level.space
+        proposed = self._subgoal_action(level, obs, goal) if noise else self._greedy(level, obs, goal)
+        tested = noise and self.rng.random() < self.settings.subgoal_test_rate
+        subgoal = space.to_box(proposed)
+        start = obs["observation"]
+        obs = self._attempt(index - 1, obs, subgoal, stepper, noise and not tested, record)
+        reached = space.reached(obs["achieved_goal"], subgoal)
+        if record is not None:
+            record.count(index, "subgoals")
+            if reached:
+                record.count(index, "reached")
+            if not (noise and not tested):
+                record.count(index, "tested")
+                if not reached:
+                    record.count(index, "penalties")
+                    level.replay.penalties.add(start, goal, proposed)
+        # Hindsight action: the subgoal actually reached stands for the one proposed when it was missed.
+        hindsight = proposed if reached else space.from_box(obs["achieved_goal"])
+        return obs, hindsight
+
+    def _subgoal_action(self, level: Framework, obs: Observation, goal: np.ndarray) -> np.ndarray:
+        """An exploring subgoal: the level's exploration action plus Gaussian noise of std ``subgoal_noise``."""
+        action = level.exploration_action(obs["observation"], goal)
+        sigma = self.settings.subgoal_noise
+        if sigma > 0.0:
+            action = np.clip(action + self.rng.normal(0.0, sigma, action.shape), -1.0, 1.0).astype(np.float32)
+        return action
+
+    @staticmethod
+    def _greedy(level: Framework, obs: Observation, goal: np.ndarray) -> np.ndarray:
+        return level.policy_action(obs["observation"], goal, deterministic=True)
+
+
+class _Stepper:
+    """Steps one env, remembering the last info and the sum of rewards of the episode."""
+
+    def __init__(self, env: Any) -> None:
+        self.env = env
+        self.info: dict[str, Any] = {}
+        self.total_reward = 0.0
+
+    def step(self, env_action: np.ndarray) -> Observation:
+        obs, reward, terminated, _, self.info = self.env.step(env_action)
+        self.total_reward += float(reward)
+        if terminated:
+            raise RuntimeError("goal-conditioned envs must run to their time limit; this one terminated early")
+        return obs
+
+
+class _SteppedPolicy:
+    """The hierarchy's deterministic policy one env step at a time: each level above the bottom proposes a
+    new subgoal when the one below has used its time scale. ``subgoals`` holds the current subgoal of each
+    level above the bottom (env goal coordinates), bottom-up."""
+
+    def __init__(self, runner: EpisodeRunner) -> None:
+        self.runner = runner
+        self.steps = 0
+        self.subgoals: list[np.ndarray] = []
+
+    def __call__(self, obs: Observation) -> np.ndarray:
+        levels = self.runner.levels
+        self._refresh_subgoals(obs)
+        goal = self.subgoals[0] if self.subgoals else obs["desired_goal"]
+        bottom = levels[0]
+        self.steps += 1
+        return bottom.space.to_box(bottom.policy_action(obs["observation"], goal, deterministic=True))
+
+    def _refresh_subgoals(self, obs: Observation) -> None:
+        levels = self.runner.levels
+        if len(levels) == 1:
+            return
+        if not self.subgoals:
+            self.subgoals = [obs["desired_goal"]] * (len(levels) - 1)
+        period = 1
+        periods = []
+        for level in levels[:-1]:
+            period *= level.space.horizon
+            periods.append(period)
+        for i in range(len(levels) - 1, 0, -1):  # top-down: a new subgoal where the level below starts anew
+            if self.steps % periods[i - 1] == 0:
+                goal = obs["desired_goal"] if i == len(levels) - 1 else self.subgoals[i]
+                level = levels[i]
+                self.subgoals[i - 1] = level.space.to_box(level.policy_action(obs["observation"], goal, True))
+
+
+def level_spaces(env: Any, settings: HierarchySettings) -> list[LevelSpace]:
+    """Every level's space, bottom-up, for ``env`` (a training env) and ``settings``."""
+    spaces_ = env.observation_space
+    obs_dim = spaces_["observation"].shape[0]
+    goal_dim = spaces_["desired_goal"].shape[0]
+    compute_reward = env.unwrapped.compute_reward
+
+    def reward_fn(achieved: np.ndarray, desired: np.ndarray) -> np.ndarray:
+        return compute_reward(achieved, desired, None)
+
+    dt = float(getattr(env.unwrapped, "dt", 1.0))
+    horizons = settings.horizons(env.spec.max_episode_steps)
+    boxes = [(env.action_space.low, env.action_space.high)]
+    if settings.levels > 1:
+        boxes += [goal_box(env)] * (settings.levels - 1)
+    return [
+        LevelSpace(i, settings.levels, obs_dim, goal_dim, np.asarray(low, np.float32), np.asarray(high, np.float32),
+                   horizons[i], reward_fn, dt)
+        for i, (low, high) in enumerate(boxes)
+    ]
+
+
+def build_levels(plugin: type[Framework], make_env: EnvFactory, hps: Sequence[Any], run: RunSettings,
+                 settings: HierarchySettings) -> Framework:
+    """The agent: one ``plugin`` instance per level, built bottom-up; returns the top level, which owns the
+    envs and the loop. Seeds torch and the worker's random stream first (seed + 1000·rank)."""
+    rank = mpi.rank()
+    torch.manual_seed(run.seed + RANK_SEED_OFFSET * rank)
+    rng = np.random.default_rng(run.seed + RANK_SEED_OFFSET * rank)
+    envs = TrainingEnvs(make_env, run.seed, rank)
+    spaces = level_spaces(envs.train, settings)
+    levels: list[Framework] = []
+    for space, hp in zip(spaces, hps, strict=True):
+        top = space.index == len(spaces) - 1
+        below = levels[-1] if levels else None
+        levels.append(plugin(Level(space, rng, settings, below, envs if top else None), hp, run))
+        check_declared(levels[-1])
+    return levels[-1]

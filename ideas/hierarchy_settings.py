@@ -1,0 +1,108 @@
+"""The ``hierarchy.*`` keys: how many levels an agent has, their time scales, subgoal testing and noise, and
+per-level overrides of the plugin's ``algorithm.*`` keys; declared and validated before anything starts."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from ideas.hyperparameters import ConfigError, hyper, parse
+
+MAX_LEVELS = 4
+EXAMPLE = "+hierarchy.algorithm.level1.lam=0.1"  # the per-level override syntax
+
+
+@dataclass(frozen=True)
+class HierarchySettings:
+    """An agent of ``levels`` levels trained as in HAC (Levy et al., ICLR 2019); 1 is a flat agent."""
+
+    levels: int = hyper(
+        1, "levels of the agent (1: flat; 2+: HAC subgoals, each level trained by the plugin)", low=1, high=MAX_LEVELS
+    )
+    time_scales: tuple[int, ...] = hyper(
+        (), "H of each level above the bottom, bottom-up: actions of the level below per subgoal", low=2
+    )
+    subgoal_test_rate: float = hyper(
+        0.3, "probability that the levels below try a subgoal without exploration noise", low=0.0, high=1.0
+    )
+    subgoal_noise: float = hyper(
+        0.1, "std of the Gaussian noise on a training subgoal, in the policy's [-1, 1] units", low=0.0
+    )
+
+    def check_together(self, prefix: str) -> None:
+        """One time scale per level above the bottom."""
+        if len(self.time_scales) != self.levels - 1:
+            key = f"{prefix}.time_scales" if prefix else "time_scales"
+            example = ",".join(["25"] * (self.levels - 1))
+            fix = f"{key}=[{example}]" if self.levels > 1 else f"{key}=[]"
+            raise ConfigError(
+                f"{key}={list(self.time_scales)} needs {self.levels - 1} value(s) for {prefix}.levels={self.levels} "
+                f"(one H per level above the bottom); try {fix}"
+            )
+
+    def horizons(self, episode_steps: int) -> tuple[int, ...]:
+        """Actions per attempt of each level, bottom-up, for an env episode of ``episode_steps`` steps.
+
+        Raises:
+            ConfigError: the episode is not a whole number of the top level's subgoals.
+        """
+        product = 1
+        for h in self.time_scales:
+            product *= h
+        if episode_steps % product:
+            raise ConfigError(
+                f"hierarchy.time_scales={list(self.time_scales)}: the episode of {episode_steps} steps is not a "
+                f"whole number of top-level subgoals of {product} steps; choose time scales whose product "
+                f"divides {episode_steps} (or set env.max_episode_steps)"
+            )
+        if self.levels == 1:
+            return (episode_steps,)
+        return (*self.time_scales, episode_steps // product)
+
+
+def parse_hierarchy(values: Mapping[str, Any]) -> tuple[HierarchySettings, dict[int, dict[str, Any]]]:
+    """The ``hierarchy`` group: its settings and the per-level ``algorithm`` overrides, level -> {key: value}.
+
+    Per-level overrides are written ``+hierarchy.algorithm.level<i>.<key>=<value>`` (``level0`` is the bottom);
+    every other level keeps the ``algorithm.*`` values.
+
+    Raises:
+        ConfigError: a bad setting, or an override of a level the agent does not have.
+    """
+    values = dict(values)
+    overrides = values.pop("algorithm", None) or {}
+    if not values.get("time_scales"):
+        values.pop("time_scales", None)  # an empty list: no level above the bottom
+    settings = parse(HierarchySettings, values, "hierarchy")
+    if not isinstance(overrides, Mapping):
+        raise ConfigError(f"hierarchy.algorithm must map level<i> to algorithm keys, e.g. {EXAMPLE}")
+    per_level: dict[int, dict[str, Any]] = {}
+    for name, keys in overrides.items():
+        index = _level_index(str(name), settings.levels)
+        if not isinstance(keys, Mapping):
+            raise ConfigError(f"hierarchy.algorithm.{name} must hold algorithm keys, e.g. {EXAMPLE}")
+        per_level[index] = dict(keys)
+    return settings, per_level
+
+
+def level_hyperparameters(cls: type, base: Any, overrides: dict[int, dict[str, Any]], levels: int) -> tuple[Any, ...]:
+    """Every level's hyperparameters, bottom-up: ``base`` with that level's overrides, validated by ``cls``."""
+    result = []
+    for index in range(levels):
+        keys = overrides.get(index)
+        if not keys:
+            result.append(base)
+            continue
+        merged = {f.name: getattr(base, f.name) for f in dataclasses.fields(base)} | keys
+        result.append(parse(cls, merged, f"hierarchy.algorithm.level{index}"))
+    return tuple(result)
+
+
+def _level_index(name: str, levels: int) -> int:
+    digits = name.removeprefix("level")
+    if not name.startswith("level") or not digits.isdigit() or int(digits) >= levels:
+        known = ", ".join(f"level{i}" for i in range(levels))
+        raise ConfigError(f"hierarchy.algorithm.{name} names no level of this agent; its levels are {known}")
+    return int(digits)

@@ -1,0 +1,100 @@
+"""What one level of an agent acts on: its spaces, its episode length and how its actions map to the world.
+
+A flat agent has one level, the bottom, which acts in the env's action box for the whole episode. An agent of
+several levels (HAC, Levy et al. 2019) stacks levels whose actions are subgoals: level i > 0 acts in the
+subgoal space (the env's goal space, inside the box the env declares), and each of its actions gives level
+i - 1 exactly ``time_scales[i-1]`` actions to reach that subgoal. Every level is goal-conditioned: its input is
+the env's observation and its (sub)goal, and its reward is the env's -1 / 0 reward for that (sub)goal.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ideas.hierarchy_settings import HierarchySettings
+
+if TYPE_CHECKING:
+    from ideas.framework import Framework
+    from ideas.rollouts import TrainingEnvs
+
+RewardFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
+class LevelSpace:
+    """The spaces and the episode length of one level.
+
+    Attributes:
+        index: 0 for the bottom level, which acts in the env.
+        levels: the number of levels of the agent (1: flat).
+        obs_dim: size of the env's observation, the level's state.
+        goal_dim: size of a (sub)goal, the env's goal space.
+        action_low: (act_dim,) low corner of the box the level's actions in [-1, 1] are mapped onto: the env's
+            action box at the bottom, the subgoal box above it.
+        action_high: (act_dim,) high corner of that box.
+        horizon: the level's actions per attempt: the env's episode length for a flat agent, the time scale
+            H_1 for the bottom of a hierarchy, the episode length over the product of all time scales for
+            the top level.
+        reward_fn: the env's vectorised reward (achieved (B, g), goal (B, g)) -> (B,), -1 or 0.
+        dt: seconds per env step (for energy-based replay priority).
+    """
+
+    index: int
+    levels: int
+    obs_dim: int
+    goal_dim: int
+    action_low: np.ndarray
+    action_high: np.ndarray
+    horizon: int
+    reward_fn: RewardFn
+    dt: float
+
+    @property
+    def act_dim(self) -> int:
+        """Size of the level's action: the env's action at the bottom, a subgoal above it."""
+        return int(self.action_low.shape[0])
+
+    @property
+    def name(self) -> str:
+        """``level<i>``, the prefix of this level's metrics in a hierarchy."""
+        return f"level{self.index}"
+
+    @property
+    def in_hierarchy(self) -> bool:
+        """Whether the agent has more than one level."""
+        return self.levels > 1
+
+    def to_box(self, action: np.ndarray) -> np.ndarray:
+        """A policy action in [-1, 1] mapped onto the level's action box (env action or subgoal)."""
+        low, high = self.action_low, self.action_high
+        return np.clip(low + (action + 1.0) * 0.5 * (high - low), low, high)
+
+    def from_box(self, value: np.ndarray) -> np.ndarray:
+        """The policy action in [-1, 1] that :meth:`to_box` maps onto ``value`` (clipped into the box).
+
+        Hindsight action transitions use it: the subgoal the level below actually reached, as an action.
+        """
+        low, high = self.action_low, self.action_high
+        span = np.where(high > low, high - low, 1.0)
+        return np.clip(2.0 * (value - low) / span - 1.0, -1.0, 1.0).astype(np.float32)
+
+    def reached(self, achieved: np.ndarray, goal: np.ndarray) -> bool:
+        """Whether ``achieved`` is within the env's threshold of ``goal`` (reward 0)."""
+        return bool(np.asarray(self.reward_fn(achieved[None], goal[None]))[0] == 0.0)
+
+
+@dataclass
+class Level:
+    """What a plugin instance is given to learn one level: its space, the random stream of its worker, the
+    hierarchy's settings, the level below it (None at the bottom) and, for the top level only, the envs it
+    runs episodes in."""
+
+    space: LevelSpace
+    rng: np.random.Generator
+    hierarchy: HierarchySettings
+    below: Framework | None = None
+    envs: TrainingEnvs | None = None
