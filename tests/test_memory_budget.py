@@ -1,0 +1,114 @@
+"""The memory a run needs is estimated from its config and refused in one line when the machine lacks it."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from ideas import memory_budget
+from ideas.envs.registry import ENVS, SpaceSizes, make_env
+from ideas.her import HerReplayBuffer
+from ideas.hyperparameters import ConfigError
+from ideas.memory_budget import check_memory, estimate, mlp_parameters, network_bytes, replay_bytes
+from ideas.networks import CriticEnsemble, SquashedGaussianActor
+from tests.conftest import compose_spec, run_train
+
+GIB = 2**30
+HUGE_BUFFER = "algorithm.buffer_size=1000000000000"  # issue 36, item 13: a 37 TiB allocation traceback before
+HUGE_LAYER = "algorithm.hidden=[10000000000]"
+
+
+@pytest.fixture
+def machine(monkeypatch):
+    """A machine with 16 GiB available and no MPI launcher around."""
+    monkeypatch.setattr(memory_budget, "available_memory", lambda: 16 * GIB)
+    for name in memory_budget.LOCAL_WORKER_VARS:
+        monkeypatch.delenv(name, raising=False)
+
+
+@pytest.mark.parametrize(
+    ("name", "overrides"), [*((name, {}) for name in ENVS), ("BlockStack", {"n_blocks": 3, "gripper_goal": "none"})]
+)
+def test_declared_space_sizes_are_the_built_envs(name, overrides):
+    params = ENVS[name].Parameters(**overrides)
+    env = make_env(name, params)
+    spaces = env.observation_space
+    built = (spaces["observation"].shape[0], spaces["desired_goal"].shape[0], env.action_space.shape[0])
+    assert ENVS[name].sizes(params) == built
+
+
+def test_replay_estimate_is_what_the_buffer_allocates():
+    sizes = SpaceSizes(42, 9, 4)
+    buffer = HerReplayBuffer(1_030, 100, *sizes, her_k=4, reward_fn=None, rng=np.random.default_rng(0))
+    assert replay_bytes(1_030, 100, sizes) == buffer.nbytes + buffer.energy.nbytes
+
+
+def test_network_parameters_are_those_of_the_actor_and_critics():
+    hidden = (32, 16)
+    actor, critics = SquashedGaussianActor(13, 4, hidden), CriticEnsemble(3, 13, 4, hidden)
+    assert sum(p.numel() for p in actor.parameters()) == mlp_parameters([13, *hidden, 8])
+    assert sum(p.numel() for p in critics.parameters()) == 3 * mlp_parameters([17, *hidden, 1])
+    params = 4 * (4 * mlp_parameters([13, *hidden, 8]) + 5 * 3 * mlp_parameters([17, *hidden, 1]))
+    assert network_bytes(SpaceSizes(10, 3, 4), hidden, 3, batch_size=0) == params
+
+
+@pytest.mark.parametrize("env", ["FetchReach", "BlockStack", "AntReach"])
+def test_every_default_run_needs_well_under_a_gibibyte(env):
+    spec = compose_spec(f"env={env}")
+    need = estimate(spec.algorithm_hp, ENVS[env], spec.env_params)
+    assert 10 * 2**20 < need.total < GIB
+
+
+def test_a_buffer_beyond_the_memory_is_refused_with_the_size_that_fits(machine):
+    with pytest.raises(ConfigError) as refused:
+        compose_spec(HUGE_BUFFER)
+    message = str(refused.value)
+    head = "algorithm.buffer_size=1000000000000 needs at least 73.9 TiB of memory (replay buffer 73.9 TiB, networks "
+    assert message.startswith(head) and "but this machine has 16 GiB available; lower it to " in message, message
+    fits = int(message.rsplit("lower it to ", 1)[1].split()[0])
+    compose_spec(f"algorithm.buffer_size={fits}")
+    with pytest.raises(ConfigError, match="needs at least"):
+        compose_spec(f"algorithm.buffer_size={fits + 50}")  # one more 50-step episode
+
+
+def test_networks_beyond_the_memory_are_refused_naming_the_layers(machine):
+    with pytest.raises(ConfigError, match=r"^algorithm\.hidden=\[10000000000\] needs at least .* TiB .* narrower"):
+        compose_spec(HUGE_LAYER)
+
+
+def test_every_worker_on_the_machine_needs_its_own_buffer(machine, monkeypatch):
+    buffer = "algorithm.buffer_size=100000000"  # 7.6 GiB with FetchReach
+    compose_spec(buffer)
+    monkeypatch.setenv("OMPI_COMM_WORLD_LOCAL_SIZE", "4")
+    with pytest.raises(ConfigError, match=r"needs at least 30\.\d GiB .* for each of 4 workers on this machine"):
+        compose_spec(buffer)
+
+
+def test_with_cuda_the_networks_count_against_the_gpu(machine, monkeypatch):
+    monkeypatch.setattr(memory_budget, "gpu_memory", lambda: GIB)
+    spec = compose_spec("algorithm.hidden=[10000,10000]")  # 5.3 GiB of networks: fit the host, not a 1 GiB GPU
+    on_gpu = dataclasses.replace(spec.run, device="cuda")
+    with pytest.raises(ConfigError, match=r"^algorithm\.hidden=\[10000, 10000\] needs at least .*, but the GPU has 1"):
+        check_memory(on_gpu, spec.algorithm_hp, ENVS[spec.env_name], spec.env_params)
+
+
+def test_available_memory_is_meminfo_capped_by_the_cgroup_limit(tmp_path, monkeypatch):
+    meminfo = tmp_path / "meminfo"
+    meminfo.write_text("MemTotal:       24000000 kB\nMemAvailable:    2000000 kB\n")
+    monkeypatch.setattr(memory_budget, "MEMINFO", meminfo)
+    monkeypatch.setattr(memory_budget, "CGROUP", tmp_path)
+    assert memory_budget.available_memory() == 2_000_000 * 1024
+    (tmp_path / "memory.max").write_text("1000000000\n")
+    (tmp_path / "memory.current").write_text("400000000\n")
+    assert memory_budget.available_memory() == 600_000_000
+    (tmp_path / "memory.max").write_text("max\n")
+    assert memory_budget.available_memory() == 2_000_000 * 1024
+
+
+def test_the_command_line_refuses_in_one_line_and_leaves_nothing(tmp_path):
+    result = run_train(tmp_path, HUGE_BUFFER)
+    assert result.returncode == 2
+    errors = [line for line in result.stderr.splitlines() if line.startswith("error:")]
+    assert len(errors) == 1 and errors[0].startswith("error: algorithm.buffer_size=1000000000000 needs"), result.stderr
+    assert "Traceback" not in result.stderr
+    assert not (tmp_path / "out").exists() and not (tmp_path / "mlflow.db").exists()
