@@ -35,11 +35,11 @@ def with_grad_mode(agent: Framework, mode: type) -> Callable[[], None]:
 
 
 def random_episode(agent: Framework) -> Callable[[], None]:
-    env, rng = agent.env, np.random.default_rng(0)
+    env, rng = agent.envs.train, np.random.default_rng(0)
 
     def episode() -> None:
         env.reset()
-        for _ in range(agent.horizon):
+        for _ in range(agent.envs.episode_steps):
             env.step(rng.uniform(-1.0, 1.0, agent.act_dim))
 
     return episode
@@ -49,7 +49,7 @@ def steps_per_second(agent: Framework, episode: Callable[[], None], episodes: in
     start = time.perf_counter()
     for _ in range(episodes):
         episode()
-    return episodes * agent.horizon / (time.perf_counter() - start)
+    return episodes * agent.envs.episode_steps / (time.perf_counter() - start)
 
 
 def main() -> None:

@@ -59,7 +59,7 @@ def ideas_agent(algorithm: str, n_critics: int, seed: int = 0) -> Framework:
     spec = spec_from_overrides([f"algorithm={algorithm}", f"algorithm.n_critics={n_critics}", f"seed={seed}"])
     agent = build_agent(spec)
     for _ in range(20):
-        agent._store(agent.collect_episode())
+        agent.remember(agent.collect_episode())
     return agent
 
 
@@ -111,14 +111,10 @@ def ideas_time_to_threshold(seed: int, max_steps: int, overrides: tuple[str, ...
     """Training seconds (evaluation excluded) and env steps until the test success rate reaches 0.9."""
     agent = build_agent(spec_from_overrides([f"seed={seed}", f"eval_episodes={EVAL_EPISODES}", *overrides]))
     trained = 0.0
-    updates = max(1, round(agent.hp.updates_per_step * agent.horizon))
     while agent.loop.env_steps < max_steps:
         start = time.perf_counter()
-        for _ in range(CHECK_EVERY // agent.horizon):
-            agent._store(agent.collect_episode())
-            for _ in range(updates):
-                with torch.autocast("cpu", dtype=torch.bfloat16, enabled=agent.bf16):
-                    agent.train(agent.sample_batch())
+        for _ in range(CHECK_EVERY // agent.envs.episode_steps):
+            agent._learn_from(agent.collect_episode())
         trained += time.perf_counter() - start
         if agent.evaluate()["test/success_rate"] >= THRESHOLD:
             return trained, agent.loop.env_steps
@@ -210,7 +206,8 @@ def env_rates(name: str, steps: int) -> tuple[float, float]:
 def buffer_bytes_per_transition(name: str) -> float:
     spec = spec_from_overrides([f"env={name}", "algorithm.buffer_size=100000"])
     agent = build_agent(spec)
-    return agent.buffer.nbytes / (agent.buffer.max_episodes * agent.horizon)
+    buffer = agent.replay.buffer
+    return buffer.nbytes / (buffer.max_episodes * buffer.horizon)
 
 
 # ---------------------------------------------------------------- the report

@@ -45,8 +45,8 @@ def trained_agent(checkpoint: Path) -> Framework:
 def fresh_agent(like: Framework, checkpoint: Path) -> Framework:
     state = TrainingCheckpoint.load(checkpoint)
     agent = build_agent(load_spec(state.config))
-    agent.buffer.load_state_dict(state.training["buffer"])
-    agent.obs_norm, agent.goal_norm = like.obs_norm, like.goal_norm
+    agent.replay.buffer.load_state_dict(state.training["levels"][0]["replay"]["buffer"])
+    agent.replay.obs_norm, agent.replay.goal_norm = like.replay.obs_norm, like.replay.goal_norm
     return agent
 
 

@@ -23,13 +23,14 @@ FIRST_SEED = 500_000
 
 def episode_outcome(agent: Framework, seed: int) -> dict[str, float]:
     """Distances to the goal (m) and the outcome of one deterministic test episode."""
-    env = agent.eval_env
+    env = agent.envs.test
     obs, _ = env.reset(seed=seed)
     goal = obs["desired_goal"]
     start = float(np.linalg.norm(obs["achieved_goal"][:2] - goal[:2]))
     closest = start
-    for _ in range(agent.horizon):
-        obs, _, _, _, info = env.step(agent.test_action(obs))
+    policy = agent.test_policy()
+    for _ in range(agent.envs.episode_steps):
+        obs, _, _, _, info = env.step(policy(obs))
         closest = min(closest, float(np.linalg.norm(obs["achieved_goal"][:2] - goal[:2])))
     threshold = env.unwrapped.distance_threshold
     return {
@@ -48,7 +49,7 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=20)
     args = parser.parse_args()
     agent, state = trained_agent(args.run_dir)
-    if not hasattr(agent.eval_env.unwrapped, "min_start_distance"):
+    if not hasattr(agent.envs.test.unwrapped, "min_start_distance"):
         raise SystemExit("error: this breakdown is for AntReach runs")
     rows = [episode_outcome(agent, FIRST_SEED + i) for i in range(args.episodes)]
     col = {key: np.array([row[key] for row in rows]) for key in rows[0]}

@@ -22,13 +22,14 @@ FIRST_SEED = 500_000
 
 def episode_outcome(agent: Framework, seed: int) -> dict[str, np.ndarray]:
     """Final distances and movement of one deterministic test episode: scalars, or (n_blocks,) per block."""
-    env = agent.eval_env
+    env = agent.envs.test
     n = env.unwrapped.n_blocks
     obs, _ = env.reset(seed=seed)
     goal, start = obs["desired_goal"], obs["achieved_goal"].copy()
     closest = np.full(n, np.inf)
-    for _ in range(agent.horizon):
-        obs, _, _, _, info = env.step(agent.test_action(obs))
+    policy = agent.test_policy()
+    for _ in range(agent.envs.episode_steps):
+        obs, _, _, _, info = env.step(policy(obs))
         # The gripper's position opens the observation; the blocks' close the achieved goal.
         blocks = obs["achieved_goal"][-3 * n :].reshape(n, 3)
         closest = np.minimum(closest, np.linalg.norm(blocks - obs["observation"][0:3], axis=1))
@@ -52,7 +53,7 @@ def main() -> None:
     agent, state = trained_agent(args.run_dir)
     rows = [episode_outcome(agent, FIRST_SEED + i) for i in range(args.episodes)]
     col = {key: np.stack([row[key] for row in rows]) for key in rows[0]}
-    threshold = agent.eval_env.unwrapped.distance_threshold
+    threshold = agent.envs.test.unwrapped.distance_threshold
     blocks_ok, gripper_ok = col["block_distance"] < threshold, col["gripper_distance"] < threshold
     print(f"{args.episodes} test episodes after {state.training['loop']['env_steps']:,} env steps")
     print(f"  success                         {col['success'].mean():.2f}")

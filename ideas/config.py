@@ -1,19 +1,22 @@
-"""Turns the config Hydra composed into validated, typed settings, before anything heavy starts."""
+"""Turns the config Hydra composed into validated, typed settings, before anything heavy starts.
+
+Importing this module is light (no torch, gymnasium or MLflow): the command line is checked before them.
+"""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ideas import algorithms
-from ideas.envs import registry
-from ideas.framework import Framework
 from ideas.hierarchy_settings import HierarchySettings, level_hyperparameters, parse_hierarchy
 from ideas.hyperparameters import ConfigError, flatten, parse
-from ideas.memory_budget import check_memory
 from ideas.settings import RunSettings
+
+if TYPE_CHECKING:
+    from ideas.framework import Framework
 
 CONFIG_DIR = Path(__file__).resolve().parent / "conf"  # the one config folder; installed with the package
 
@@ -62,6 +65,8 @@ class RunSpec:
 def load_spec(cfg: dict[str, Any]) -> RunSpec:
     """Validate a composed config (a plain dict, interpolations resolved).
 
+    The run's own settings are checked before the plugin and the env are imported (torch, gymnasium).
+
     Raises:
         ConfigError: one line naming the first bad key and what is allowed.
     """
@@ -79,11 +84,14 @@ def load_spec(cfg: dict[str, Any]) -> RunSpec:
     env_name = env_cfg.pop("name", None)
     if not isinstance(env_name, str):
         raise ConfigError("env.name is missing; choose a group option such as env=FetchReach")
+    from ideas.envs import registry
+    from ideas.memory_budget import check_memory
+
     env_entry = registry.entry(env_name)
     env_params = parse(env_entry.Parameters, env_cfg, "env")
     _check_schedule(run, hp, env_entry.horizon(env_params))
     hierarchy.horizons(env_entry.horizon(env_params))
-    level_hps = level_hyperparameters(cls, hp, level_overrides, hierarchy.levels)
+    level_hps = level_hyperparameters(cls.Hyperparameters, hp, level_overrides, hierarchy.levels)
     check_memory(run, hp, env_entry, env_params)
     return RunSpec(run, name, cls, hp, env_name, env_params, hierarchy, level_hps)
 

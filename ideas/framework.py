@@ -15,7 +15,7 @@ from __future__ import annotations
 import abc
 import math
 import time
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -189,9 +189,10 @@ class Framework(abc.ABC):
             return self.rng.uniform(-1.0, 1.0, self.act_dim).astype(np.float32)
         return self.policy_action(observation, goal, deterministic=False)
 
-    def test_action(self, obs: dict[str, np.ndarray]) -> np.ndarray:
-        """A flat agent's deterministic action in the env's action box, as in the test episodes."""
-        return self.space.to_box(self.policy_action(obs["observation"], obs["desired_goal"], deterministic=True))
+    def test_policy(self) -> Callable[[dict[str, np.ndarray]], np.ndarray]:
+        """A deterministic per-step policy for one test episode (env observation dict -> env action), as the
+        test episodes act; in a hierarchy it keeps each level's current subgoal (its ``subgoals``)."""
+        return self.episodes.policy()
 
     # ----------------------------------------------------------------- the loop (top level)
     def learn(self, observer: LoopObserver | None = None) -> list[dict[str, float]]:
@@ -229,15 +230,19 @@ class Framework(abc.ABC):
 
     def _learn_from(self, record: EpisodeRecord) -> None:
         """Store every level's attempts, then give each level the updates its new transitions are owed."""
+        self.remember(record)
+        for level, attempts in zip(self.levels, record.attempts, strict=True):
+            transitions = len(attempts) * level.space.horizon
+            for _ in range(self.loop.owed_updates(level.space.index, level.hp.updates_per_step * transitions)):
+                self._update(level)
+
+    def remember(self, record: EpisodeRecord) -> None:
+        """Store every level's attempts of an episode in its replay, and count its subgoals for the epoch."""
         for level, attempts in zip(self.levels, record.attempts, strict=True):
             for attempt in attempts:
                 level.replay.store(attempt)
         for name, count in record.subgoal_counts.items():
             self.loop.subgoal_counts[name] = self.loop.subgoal_counts.get(name, 0.0) + count
-        for level, attempts in zip(self.levels, record.attempts, strict=True):
-            transitions = len(attempts) * level.space.horizon
-            for _ in range(self.loop.owed_updates(level.space.index, level.hp.updates_per_step * transitions)):
-                self._update(level)
 
     def _update(self, level: Framework) -> None:
         """One update of ``level`` on a fresh batch; its metrics are summed into the epoch's."""

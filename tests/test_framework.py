@@ -1,12 +1,12 @@
 """The framework loop: seeding and determinism, early stopping, devices, failures and Ctrl-C leave no RUNNING run."""
 
+import dataclasses
 import os
 import signal
 import subprocess
 import sys
 import time
 
-import gymnasium as gym
 import numpy as np
 import pytest
 import torch
@@ -37,12 +37,14 @@ def test_early_stopping_ends_the_run_once_the_threshold_is_reached():
 
 
 def test_policy_actions_map_onto_an_asymmetric_action_box():
-    agent = make_agent(*TINY)
-    agent.env.action_space = gym.spaces.Box(np.array([-2.0, 0.0, 1.0, -1.0]), np.array([0.0, 4.0, 3.0, 1.0]))
+    space = dataclasses.replace(
+        make_agent(*TINY).space, action_low=np.array([-2.0, 0.0, 1.0, -1.0]), action_high=np.array([0.0, 4.0, 3.0, 1.0])
+    )
     policy = np.array([[-1.0, -1.0, -1.0, -1.0], [1.0, 1.0, 1.0, 1.0], [0.0, 0.5, -0.5, 0.25]])
-    mapped = np.stack([agent.to_env_action(a) for a in policy])
+    mapped = np.stack([space.to_box(a) for a in policy])
     np.testing.assert_allclose(mapped, [[-2.0, 0.0, 1.0, -1.0], [0.0, 4.0, 3.0, 1.0], [-1.0, 3.0, 1.5, 0.25]])
-    np.testing.assert_allclose(agent.to_env_action(np.array([1.5, -3.0, 0.0, 0.0])), [0.0, 0.0, 2.0, 0.0])
+    np.testing.assert_allclose(space.to_box(np.array([1.5, -3.0, 0.0, 0.0])), [0.0, 0.0, 2.0, 0.0])
+    np.testing.assert_allclose(space.from_box(mapped), np.clip(policy, -1.0, 1.0))
 
 
 def test_random_eps_mixes_uniform_actions_into_the_rollouts():
@@ -50,7 +52,7 @@ def test_random_eps_mixes_uniform_actions_into_the_rollouts():
     with torch.no_grad():
         for p in agent.actor.parameters():
             p.zero_()  # the policy's mean is 0 with std 1: samples cluster near 0 after tanh
-    actions = np.concatenate([agent.collect_episode().actions for _ in range(4)])
+    actions = np.concatenate([agent.collect_episode().attempts[0][0].actions for _ in range(4)])
     # uniform on [-1, 1]: a quarter of the mass beyond ±0.75, where tanh(N(0, 1)) puts under 6 %
     assert 0.2 < np.mean(np.abs(actions) > 0.75) < 0.3
 
@@ -126,7 +128,7 @@ def test_bf16_updates_run_bf16_matmuls_with_fp32_heads_and_learn():
 
 
 def sac_like_batch(agent):
-    agent._store(agent.collect_episode())
+    agent.remember(agent.collect_episode())
     return agent.sample_batch()
 
 
@@ -154,6 +156,6 @@ def test_training_runs_end_to_end_and_resumes_on_its_device(tmp_path, device, al
     losses = client.get_metric_history(run.info.run_id, "train/critic_loss")
     assert len(losses) == 3 and all(np.isfinite(m.value) for m in losses)
     agent, _ = trained_agent(tmp_path / "out")
-    for name, part in agent.stateful_parts().items():
+    for name, part in agent.declared_parts().items():
         tensors = [t for t in part.state_dict().values() if isinstance(t, torch.Tensor) and t.is_floating_point()]
         assert all(t.device.type == device for t in tensors), name

@@ -105,5 +105,5 @@ def test_short_run_logs_every_metric_once_per_epoch(tiny):
 
 
 def sac_batch(agent):
-    agent._store(agent.collect_episode())
+    agent.remember(agent.collect_episode())
     return agent.sample_batch()

@@ -113,7 +113,7 @@ def test_curiosity_spreads_over_its_range_during_a_real_run(tiny, target):
     """S must carry information: over 40 updates of a short run it is neither stuck at 0 nor at 1."""
     agent = make_agent("algorithm=variance_sac", *tiny, f"algorithm.target={target}")
     for _ in range(4):
-        agent._store(agent.collect_episode())
+        agent.remember(agent.collect_episode())
     normalise, seen = agent.variance_range.normalise, []
 
     def recording(variance):

@@ -7,7 +7,7 @@ from ideas import mpi
 from tests.conftest import TINY, make_agent
 
 agent = make_agent(*TINY)
-mpi.broadcast_tensors(agent._all_tensors())
+mpi.broadcast_tensors(agent.synced_tensors())
 digests = mpi.gather(agent.parameter_digest())
 inputs = torch.zeros(2000, agent.input_dim)
 with torch.no_grad():

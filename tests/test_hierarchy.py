@@ -1,0 +1,178 @@
+"""HAC's rules on a point on a line (tests/point_line.py), with scripted actions so every transition is known:
+hindsight actions, hindsight goals at every level, subgoal testing and its penalty, bounded targets, exact
+resume, and the flat agent as the one-level case."""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+import torch
+
+from ideas.algorithms.sac import SAC, SACHyperparameters
+from ideas.framework import Framework
+from ideas.hierarchy import build_levels
+from ideas.hierarchy_settings import HierarchySettings
+from ideas.hyperparameters import ConfigError, parse
+from ideas.settings import RunSettings
+from tests import point_line
+from tests.conftest import TINY, compose_spec, make_agent
+
+RUN = {"n_epochs": 2, "epoch_steps": 8, "eval_episodes": 1, "precision": "fp32", "seed": 3}
+
+
+def point_agent(test_rate: float = 0.0, her_k: int = 0, run: dict | None = None, **settings) -> Framework:
+    """Two levels on the point line: the bottom gets H = 2 steps per subgoal, the top 4 / 2 = 2 subgoals."""
+    hp = parse(SACHyperparameters, {"hidden": (8,), "batch_size": 4, "her_k": her_k, "buffer_size": 64}, "algorithm")
+    hierarchy = HierarchySettings(2, (2,), test_rate, settings.get("noise", 0.0))
+    return build_levels(SAC, point_line.make, [hp, hp], parse(RunSettings, run or RUN, ""), hierarchy)
+
+
+def script(level: Framework, explore: float, greedy: float) -> None:
+    """Make ``level`` act ``explore`` when exploring and ``greedy`` when deterministic (policy units)."""
+    level.exploration_action = lambda obs, goal: np.array([explore], np.float32)
+    level.policy_action = lambda obs, goal, deterministic: np.array([greedy if deterministic else explore], np.float32)
+
+
+def attempts(agent: Framework, level: int) -> list:
+    return agent.collect_episode().attempts[level]
+
+
+def test_a_missed_subgoal_is_replaced_by_the_one_reached_in_the_upper_levels_transitions():
+    agent = point_agent()
+    bottom, top = agent.levels
+    script(bottom, explore=1.0, greedy=1.0)  # +0.1 per step: 0.2 after each attempt of two steps
+    script(top, explore=0.5, greedy=0.5)  # proposes x = 0.5 every time: never reached
+    record = agent.collect_episode()
+    (upper,) = record.attempts[1]
+    np.testing.assert_allclose(upper.observations[:, 0], [0.0, 0.2, 0.4], atol=1e-6)
+    np.testing.assert_allclose(upper.actions[:, 0], [0.2, 0.4], atol=1e-6)  # hindsight: what was reached
+    np.testing.assert_allclose(upper.desired_goals[:, 0], [0.8, 0.8])
+    first, second = record.attempts[0]
+    np.testing.assert_allclose(first.observations[:, 0], [0.0, 0.1, 0.2], atol=1e-6)
+    np.testing.assert_allclose(second.observations[:, 0], [0.2, 0.3, 0.4], atol=1e-6)
+    np.testing.assert_allclose(first.desired_goals[:, 0], [0.5, 0.5])  # the bottom's goal is the subgoal
+    assert record.subgoal_counts == {"level1/subgoals": 2.0}  # none reached, none tested
+
+
+def test_a_reached_subgoal_stays_the_upper_levels_action():
+    agent = point_agent()
+    bottom, top = agent.levels
+    script(bottom, explore=1.0, greedy=1.0)
+    script(top, explore=0.2, greedy=0.2)  # x = 0.2: reached by the first attempt, overshot by the second
+    record = agent.collect_episode()
+    np.testing.assert_allclose(record.attempts[1][0].actions[:, 0], [0.2, 0.4], atol=1e-6)
+    assert record.subgoal_counts == {"level1/subgoals": 2.0, "level1/reached": 1.0}
+
+
+def test_subgoal_testing_acts_without_noise_below_and_penalises_a_miss_with_minus_h_and_no_bootstrap():
+    agent = point_agent(test_rate=1.0)
+    bottom, top = agent.levels
+    script(bottom, explore=1.0, greedy=0.5)  # under test the bottom acts greedily: +0.05 per step
+    script(top, explore=0.5, greedy=0.5)
+    record = agent.collect_episode()
+    np.testing.assert_allclose(record.attempts[0][0].actions[:, 0], [0.5, 0.5])  # no exploration under test
+    np.testing.assert_allclose(record.attempts[1][0].actions[:, 0], [0.1, 0.2], atol=1e-6)
+    assert record.subgoal_counts == {"level1/subgoals": 2.0, "level1/tested": 2.0, "level1/penalties": 2.0}
+    penalties = top.replay.penalties
+    assert penalties.count == 2
+    np.testing.assert_allclose(penalties.observations[:2, 0], [0.0, 0.1], atol=1e-6)
+    np.testing.assert_allclose(penalties.actions[:2, 0], [0.5, 0.5])  # the subgoal proposed, not the hindsight one
+    np.testing.assert_allclose(penalties.goals[:2, 0], [0.8, 0.8])
+    assert bottom.replay.penalties is None
+
+
+def test_penalties_are_replayed_with_reward_minus_h_and_discount_zero_in_proportion():
+    agent = point_agent(test_rate=1.0)
+    bottom, top = agent.levels
+    script(bottom, explore=1.0, greedy=0.5)
+    script(top, explore=0.5, greedy=0.5)
+    agent.remember(agent.collect_episode())
+    batch = top.replay.sample(4000)
+    penalised = batch.discounts == 0.0
+    assert torch.all(batch.rewards[penalised] == -2.0)  # -H with H = the top level's 2 actions per episode
+    # 2 penalties beside 2 ordinary transitions: half of the batch
+    assert 0.45 < float(penalised.float().mean()) < 0.55
+    assert torch.all(batch.discounts[~penalised] > 0.0)
+
+
+def test_every_level_relabels_its_goals_with_what_it_achieved_later():
+    agent = point_agent(her_k=1000)
+    bottom, top = agent.levels
+    script(bottom, explore=1.0, greedy=1.0)
+    script(top, explore=0.5, greedy=0.5)
+    agent.remember(agent.collect_episode())
+    t = top.replay.buffer.sample(2000)
+    # the attempts' boundaries, or the env's goal
+    assert {round(float(g), 4) for g in t.goals[:, 0]} <= {0.2, 0.4, 0.8}
+    reached = np.isclose(t.next_observations[:, 0], t.goals[:, 0], atol=1e-6)
+    np.testing.assert_array_equal(t.rewards, np.where(reached, 0.0, -1.0))
+    b = bottom.replay.buffer.sample(2000)
+    # within each attempt, or its subgoal
+    assert {round(float(g), 4) for g in b.goals[:, 0]} <= {0.1, 0.2, 0.3, 0.4, 0.5}
+
+
+def test_every_level_of_a_hierarchy_bounds_its_target_to_minus_h_zero():
+    agent = point_agent()
+    bottom, top = agent.levels
+    assert bottom.return_range() == top.return_range() == (-2.0, 0.0)
+    assert not top.hp.clip_target  # bounded anyway
+    clipped = top.clip_to_return_range(torch.tensor([-5.0, -1.0, 3.0]))
+    torch.testing.assert_close(clipped, torch.tensor([-2.0, -1.0, 0.0]))
+
+
+def test_a_two_level_agent_learns_every_level_and_logs_per_level_metrics():
+    agent = point_agent(test_rate=0.3, noise=0.1)
+    history = agent.learn()
+    metrics = history[-1]
+    for key in ("level0/critic_loss", "level1/critic_loss", "level1/subgoal_success_rate", "test/success_rate"):
+        assert np.isfinite(metrics[key]), key
+    assert "train/critic_loss" not in metrics
+    assert 0.0 <= metrics["level1/subgoal_success_rate"] <= 1.0
+
+
+def test_a_two_level_agent_resumed_from_its_training_state_continues_exactly():
+    whole = point_agent(test_rate=0.3, noise=0.1).learn()
+    first = point_agent(test_rate=0.3, noise=0.1, run=RUN | {"n_epochs": 1})
+    first.learn()
+    state = first.training_state(include_buffer=True)  # before building another agent reseeds torch
+    resumed = point_agent(test_rate=0.3, noise=0.1)
+    resumed.load_training_state(state)
+    again = resumed.learn()
+    untimed = [{k: v for k, v in m.items() if not k.startswith("time/") or k == "time/env_steps"} for m in whole]
+    assert [{k: m[k] for k in untimed[i]} for i, m in enumerate(again)] == untimed
+
+
+def test_a_flat_agent_is_one_level_acting_for_the_whole_episode():
+    agent = make_agent(*TINY)
+    assert agent.levels == [agent] and agent.space.horizon == agent.envs.episode_steps == 50
+    assert agent.replay.penalties is None
+    assert {k for k in agent.learn()[-1] if k.startswith("level")} == set()
+    assert not any(k.startswith("hierarchy.") for k in compose_spec(*TINY).params(1))
+
+
+def test_per_level_algorithm_overrides_change_only_their_level():
+    spec = compose_spec(
+        *TINY, "algorithm=variance_sac", "hierarchy.levels=2", "hierarchy.time_scales=[5]",
+        "+hierarchy.algorithm.level1.lam=0.05",
+    )
+    assert [hp.lam for hp in spec.level_hps] == [0.2, 0.05]
+    assert spec.params(1)["hierarchy.algorithm.level1.lam"] == 0.05
+    assert spec.params(1)["hierarchy.levels"] == 2
+
+
+@pytest.mark.parametrize(
+    ("overrides", "message"),
+    [
+        (("hierarchy.levels=2",), "hierarchy.time_scales=[] needs 1 value(s)"),
+        (("hierarchy.levels=2", "hierarchy.time_scales=[7]"), "is not a whole number of top-level subgoals"),
+        (("hierarchy.levels=2", "hierarchy.time_scales=[5]", "+hierarchy.algorithm.level2.lam=0.1"),
+         "names no level of this agent"),
+        (("hierarchy.levels=2", "hierarchy.time_scales=[1]"), "hierarchy.time_scales=[1] is out of range"),
+        (("hierarchy.levels=9",), "hierarchy.levels=9 is out of range"),
+    ],
+)
+def test_bad_hierarchy_settings_are_one_line(overrides, message):
+    with pytest.raises(ConfigError, match=re.escape(message)):
+        compose_spec(*TINY, *overrides)
