@@ -5,9 +5,12 @@ finished runs of the live MLflow store; ``--tracking-uri none`` rebuilds every c
 from the exports alone, as on a fresh clone.
 
 Writes, per environment, a learning-curve figure (test success vs env steps, mean with a 95% bootstrap band
-per configuration) and a table of final success, success averaged over all evaluations and env steps to
-the threshold (interquartile mean with 95% bootstrap intervals across seeds), and logs them to MLflow as
-the artifacts of a report run.
+per configuration), a table of final success, success averaged over all evaluations and env steps to
+the threshold (interquartile mean with 95% bootstrap intervals across seeds), and a table of comparisons:
+the study's declared ones (``comparisons: {primary: ..., secondary: [...]}``) or else each configuration
+against its ``reference``, each with the IQM difference and its bootstrap interval, the probability of
+improvement (rliable's) and an exact two-sided Mann-Whitney U test, and a note of how many comparisons were
+made. Logs them to MLflow as the artifacts of a report run.
 """
 
 import argparse

@@ -26,6 +26,27 @@ class Environment:
 
 
 @dataclass(frozen=True)
+class Comparison:
+    """One comparison the report makes: ``configuration`` against ``reference`` on final success.
+
+    Attributes:
+        role: ``primary`` (the one comparison that decides a study's verdict), ``secondary`` (reported and
+            counted, never the verdict), or empty for the undeclared default (each configuration against the
+            study's ``reference``).
+        seeds: the seeds both sides are restricted to (None: every finished seed of each).
+    """
+
+    configuration: str
+    reference: str
+    role: str = ""
+    seeds: tuple[int, ...] | None = None
+
+
+ROLES = ("primary", "secondary")
+COMPARISON_KEYS = frozenset({"configuration", "reference", "seeds"})
+
+
+@dataclass(frozen=True)
 class Study:
     """Configurations × environments × seeds, each run an ordinary ``experiment/train.py`` run.
 
@@ -40,6 +61,8 @@ class Study:
         reference: the configuration every other one is compared with (the report's verdicts).
         reuses: other studies whose finished runs count for this one where they ran with every setting this
             study would run with (``ideas/study/reuse.py``), so the same run is not paid for twice.
+        comparisons: the declared comparisons (section ``comparisons``: one ``primary`` and a list of
+            ``secondary`` ones); none declared: each configuration against ``reference``.
     """
 
     name: str
@@ -51,6 +74,15 @@ class Study:
     panels: dict[str, tuple[str, ...]] = field(default_factory=dict)
     reference: str = ""
     reuses: tuple[str, ...] = ()
+    comparisons: tuple[Comparison, ...] = ()
+
+    def comparisons_on(self, env: str) -> list[Comparison]:
+        """The comparisons the report makes on ``env``: the declared ones whose two configurations both run
+        there, else each configuration run there against the reference."""
+        run_here = self.configurations_for(env)
+        if self.comparisons:
+            return [c for c in self.comparisons if c.configuration in run_here and c.reference in run_here]
+        return [Comparison(c, self.reference) for c in run_here if c != self.reference]
 
     def seeds_for(self, env: str, config: str | None = None) -> tuple[int, ...]:
         """The seeds asked for on ``env`` (of ``config``, if it has its own)."""
@@ -107,6 +139,7 @@ def load_study(path: Path) -> Study:
     reuses = raw.get("reuses") or []
     if not (isinstance(reuses, list) and all(isinstance(n, str) and n != raw["name"] for n in reuses)):
         raise ConfigError(f"study {path}: 'reuses' must list the names of other studies")
+    comparisons = _comparisons(path, raw.get("comparisons"), configurations)
     return Study(
         name=str(raw["name"]),
         seeds=tuple(seeds),
@@ -117,7 +150,37 @@ def load_study(path: Path) -> Study:
         panels=panels,
         reference=reference,
         reuses=tuple(reuses),
+        comparisons=comparisons,
     )
+
+
+def _comparisons(path: Path, raw: Any, configurations: dict[str, Any]) -> tuple[Comparison, ...]:
+    """A declaration's ``comparisons`` section: ``primary: {configuration, reference[, seeds]}`` and
+    ``secondary: [{configuration, reference[, seeds]}, ...]``, either may be left out (nothing: none)."""
+    where = f"study {path}: 'comparisons'"
+    if raw is None:
+        return ()
+    if not isinstance(raw, dict) or not raw or set(raw) - set(ROLES):
+        raise ConfigError(f"{where} must map primary to one comparison and secondary to a list of them")
+    secondary = raw.get("secondary") or []
+    if not isinstance(secondary, list):
+        raise ConfigError(f"{where}: 'secondary' must be a list of comparisons")
+    entries = ([("primary", raw["primary"])] if "primary" in raw else []) + [("secondary", c) for c in secondary]
+    return tuple(_comparison(where, role, entry, configurations) for role, entry in entries)
+
+
+def _comparison(where: str, role: str, entry: Any, configurations: dict[str, Any]) -> Comparison:
+    """One declared comparison, its configurations checked against the study's."""
+    shape = "{configuration: <label>, reference: <label>, seeds: [optional list]}"
+    if not isinstance(entry, dict) or not {"configuration", "reference"} <= set(entry) <= COMPARISON_KEYS:
+        raise ConfigError(f"{where}: a {role} comparison must be {shape}")
+    for key in ("configuration", "reference"):
+        if entry[key] not in configurations:
+            raise ConfigError(f"{where}: a {role} comparison names unknown configuration '{entry[key]}'")
+    if entry["configuration"] == entry["reference"]:
+        raise ConfigError(f"{where}: a {role} comparison compares '{entry['reference']}' with itself")
+    seeds = _seeds(entry["seeds"], f"{where}: the seeds of a {role} comparison") if "seeds" in entry else None
+    return Comparison(str(entry["configuration"]), str(entry["reference"]), role, seeds)
 
 
 def _environment(path: Path, name: str, overrides: dict[str, Any], configurations: dict[str, Any]) -> Environment:

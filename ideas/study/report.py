@@ -8,15 +8,25 @@ from typing import Any
 
 import numpy as np
 
-from ideas.study.declaration import Study
+from ideas.study.declaration import Comparison, Study
 from ideas.study.launch import runs_of
 from ideas.study.records import RunRecord
 from ideas.study.reuse import runs_with_reused
-from ideas.study.statistics import bootstrap_interval, difference_interval, iqm, mean_band, steps_to_threshold
+from ideas.study.statistics import (
+    bootstrap_interval,
+    difference_interval,
+    improvement_interval,
+    iqm,
+    mann_whitney,
+    mean_band,
+    probability_of_improvement,
+    steps_to_threshold,
+)
 
 METRIC = "test/success_rate"
 # Fewer seeds than this on either side: the effect is shown, but no verdict is drawn from its interval.
 VERDICT_MIN_SEEDS = 3
+SIGNIFICANCE = 0.05  # the level the multiple-comparison note speaks of
 BOOTSTRAP_SEED = 0  # every interval draws its resamples from a generator seeded with this
 # The curiosity bonus's traces (variance_sac's train() logs them): eq. (9)'s Var_min, Var_max and the batch mean of S.
 BONUS_METRICS = {"train/var_min": "Var_min", "train/var_max": "Var_max", "train/curiosity_S": "mean S (eq. 9)"}
@@ -50,6 +60,13 @@ class ConfigResult:
         Separates configurations that all end at the same final success but learn at different speeds.
         """
         return self.curves.mean(axis=1)
+
+    def on_seeds(self, seeds: tuple[int, ...]) -> ConfigResult | None:
+        """The same result restricted to ``seeds`` (None if it has none of them)."""
+        keep = [i for i, seed in enumerate(self.seeds) if seed in seeds]
+        if not keep:
+            return None
+        return ConfigResult(self.label, [self.seeds[i] for i in keep], self.steps, self.curves[keep])
 
     def steps_to(self, threshold: float) -> list[float | None]:
         """Per seed, the env steps at which success first reached ``threshold`` (None: never)."""
@@ -163,31 +180,97 @@ def summary_table(study: Study, env: str, results: dict[str, ConfigResult]) -> s
 
 
 def comparison_table(study: Study, env: str, results: dict[str, ConfigResult]) -> str:
-    """Markdown table of each configuration against the study's reference: the effect on final success and on
-    success averaged over all evaluations (difference of IQMs, 95% bootstrap interval over both groups' seeds)
-    and a verdict from the final success's interval: better or worse when it excludes 0, else within noise (none
-    with fewer than :data:`VERDICT_MIN_SEEDS` seeds on either side, where the interval cannot show the spread)."""
-    ref = results.get(study.reference)
-    if ref is None:
+    """Markdown table of the study's comparisons on ``env`` (:meth:`Study.comparisons_on`), each on final success
+    and on success averaged over all evaluations, and a note of how many comparisons were made.
+
+    Per comparison: the difference of IQMs with its 95% bootstrap interval over both groups' seeds; the
+    probability of improvement of final success (rliable's P(X > Y) + 0.5·P(X = Y) over all pairs of runs) with
+    its interval; an exact two-sided Mann-Whitney U test of final success; and a verdict from the final success's
+    interval: better or worse when it excludes 0, else within noise (none with fewer than
+    :data:`VERDICT_MIN_SEEDS` seeds on either side, where the interval cannot show the spread).
+    """
+    comparisons = study.comparisons_on(env)
+    declared = bool(study.comparisons)
+    if not declared and study.reference not in results:
         return f"No finished runs of the reference configuration {study.reference}: no comparison."
+    first = "comparison" if declared else f"configuration | seeds (vs {study.reference})"
     lines = [
-        f"| configuration | seeds (vs {study.reference}) | Δ final success, IQM difference [95% CI] "
-        f"| Δ mean success over all evaluations [95% CI] | verdict on final success |",
-        "|---|---|---|---|---|",
+        f"| {first}{' | seeds' if declared else ''} | Δ final success, IQM difference [95% CI] "
+        "| Δ mean success over all evaluations [95% CI] | P(improvement) of final success [95% CI] "
+        "| Mann-Whitney U of final success, exact two-sided p | verdict on final success |",
+        "|---|---|---|---|---|---|---|",
     ]
-    for label, result in results.items():
-        if label == study.reference:
+    made: list[Comparison] = []
+    for comparison in comparisons:
+        row = _comparison_row(comparison, results)
+        if row is None and not declared:
             continue
-        final, (low, high) = _effect(result.final, ref.final)
-        area, area_interval = _effect(result.mean_success, ref.mean_success)
-        verdict = "better" if low > 0 else "worse" if high < 0 else "within noise"
-        if min(len(result.seeds), len(ref.seeds)) < VERDICT_MIN_SEEDS:
-            verdict = f"– (fewer than {VERDICT_MIN_SEEDS} seeds)"
-        lines.append(
-            f"| {label} | {len(result.seeds)} vs {len(ref.seeds)} | {final:+.2f} [{low:+.2f}, {high:+.2f}] "
-            f"| {area:+.2f} [{area_interval[0]:+.2f}, {area_interval[1]:+.2f}] | {verdict} |"
-        )
-    return "\n".join(lines)
+        if row is not None:
+            made.append(comparison)
+        label = _comparison_label(comparison) if declared else comparison.configuration
+        lines.append(f"| {label} | " + (row or " | ".join(["no finished runs on one side"] + ["–"] * 5)) + " |")
+    note = _multiplicity_note(study, env, made)
+    return "\n".join(lines) + (f"\n\n{note}" if note else "")
+
+
+def _comparison_label(comparison: Comparison) -> str:
+    """``primary: variance_sac vs sac`` (with the seeds it is restricted to, if any)."""
+    seeds = f" (seeds {', '.join(map(str, comparison.seeds))})" if comparison.seeds else ""
+    return f"{comparison.role}: {comparison.configuration} vs {comparison.reference}{seeds}"
+
+
+def _comparison_row(comparison: Comparison, results: dict[str, ConfigResult]) -> str | None:
+    """The cells after a comparison's label, None if either side has no finished runs (on its seeds)."""
+    sides = [results.get(comparison.configuration), results.get(comparison.reference)]
+    if comparison.seeds is not None:
+        sides = [r.on_seeds(comparison.seeds) if r is not None else None for r in sides]
+    if sides[0] is None or sides[1] is None:
+        return None
+    result, ref = sides
+    final, (low, high) = _effect(result.final, ref.final)
+    area, (area_low, area_high) = _effect(result.mean_success, ref.mean_success)
+    improvement = probability_of_improvement(result.final, ref.final)
+    improvement_low, improvement_high = improvement_interval(result.final, ref.final, _generator())
+    verdict = "better" if low > 0 else "worse" if high < 0 else "within noise"
+    if min(len(result.seeds), len(ref.seeds)) < VERDICT_MIN_SEEDS:
+        verdict = f"– (fewer than {VERDICT_MIN_SEEDS} seeds)"
+    return " | ".join(
+        [
+            f"{len(result.seeds)} vs {len(ref.seeds)}",
+            f"{final:+.2f} [{low:+.2f}, {high:+.2f}]",
+            f"{area:+.2f} [{area_low:+.2f}, {area_high:+.2f}]",
+            f"{improvement:.2f} [{improvement_low:.2f}, {improvement_high:.2f}]",
+            _test_cell(result.final, ref.final),
+            verdict,
+        ]
+    )
+
+
+def _test_cell(values: np.ndarray, reference: np.ndarray) -> str:
+    """``U = 8.5, p = 0.2`` (``p ≈`` where estimated), or a dash where a side has a single seed."""
+    if min(values.size, reference.size) < 2:
+        return "– (one seed)"
+    test = mann_whitney(values, reference)
+    return f"U = {test.u:g}, p {'=' if test.exact else '≈'} {test.p:.2g}"
+
+
+def _multiplicity_note(study: Study, env: str, comparisons: list[Comparison]) -> str:
+    """How many ``comparisons`` were made on ``env`` and what that means for their p-values (nothing for one)."""
+    made = len(comparisons)
+    if made < 2:
+        return ""
+    primary = sum(c.role == "primary" for c in comparisons)
+    what = (
+        f"{made} comparisons on {env} ({primary} primary, {made - primary} secondary); only the primary decides "
+        "the verdict"
+        if study.comparisons
+        else f"{made} comparisons with {study.reference} on {env}"
+    )
+    return (
+        f"{what}. If none of them differed, each would still come out below p = {SIGNIFICANCE:g} one time in "
+        f"{1 / SIGNIFICANCE:.0f}, so about {made * SIGNIFICANCE:.2g} of the {made} would by chance alone; "
+        f"Bonferroni's threshold for {made} comparisons is p < {SIGNIFICANCE / made:.2g}."
+    )
 
 
 def seed_table(results: dict[str, ConfigResult]) -> str:
@@ -296,7 +379,9 @@ def write_report(
         figures.append(figure)
         sections += [f"![{env}]({figure.name})\n", summary_table(study, env, results) + "\n"]
         sections.append("Final success, seed by seed:\n\n" + seed_table(results) + "\n")
-        if len(results) > 1:
+        if study.comparisons:
+            sections.append("Declared comparisons:\n\n" + comparison_table(study, env, results) + "\n")
+        elif len(results) > 1:
             sections.append(f"Against {study.reference}:\n\n" + comparison_table(study, env, results) + "\n")
         traces = bonus_traces(study, env, runs)
         if traces:

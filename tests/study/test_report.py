@@ -1,5 +1,6 @@
 """The study report on synthetic MLflow runs with known curves in a temporary SQLite store."""
 
+import re
 from pathlib import Path
 
 import mlflow
@@ -12,7 +13,7 @@ from ideas.hyperparameters import ConfigError
 from ideas.study.declaration import load_study, matches
 from ideas.study.launch import plan, runs_of
 from ideas.study.records import RunRecord, export_finished, read_exports, study_runs
-from ideas.study.report import collect, summary_table, write_report
+from ideas.study.report import ConfigResult, collect, comparison_table, summary_table, write_report
 from ideas.study.reuse import runs_with_reused, settings
 from ideas.tracking import param_text
 
@@ -109,12 +110,16 @@ def test_each_configuration_gets_a_verdict_against_the_reference(store):
     # mean 0.4, 0.675 or 0.95 (probabilities 1/4, 1/2, 1/4), so the 95% interval of the difference is [-0.60, -0.05];
     # two seeds are too few for a verdict
     assert "| 2 vs 3 |" in verdict and "[-0.60, -0.05]" in verdict and verdict.endswith("| – (fewer than 3 seeds) |")
+    # no pair of runs has slow above fast: P(improvement) 0; U = 0, reached by 1 of the C(5, 2) = 10 splits of the
+    # pooled finals {0.4, 0.95, 1, 1, 1}: p = 2/10
+    assert "| 0.00 [0.00, 0.00] | U = 0, p = 0.2 |" in verdict
     with mlflow.start_run():  # slow's third seed: 0.4, 0.95 and 0.6 against 1.0 on every seed of fast
         mlflow.log_params(PARAMS | {"seed": 3, "algorithm.name": "variance_sac", "algorithm.lam": 0.2})
         for step, value in zip(STEPS, [0.0, 0.1, 0.3, 0.6], strict=True):
             mlflow.log_metrics({"test/success_rate": value} | BONUS | {"train/curiosity_S": value / 2}, step=step)
     text = write_report(study, uri, tmp_path / "third", log_to_mlflow=False).read_text()
-    assert next(line for line in text.splitlines() if line.startswith("| slow | 3 vs 3 |")).endswith("| worse |")
+    third = next(line for line in text.splitlines() if line.startswith("| slow | 3 vs 3 |"))
+    assert third.endswith("| U = 0, p = 0.1 | worse |")  # 1 of the C(6, 3) = 20 splits gives U = 0: p = 2/20
     reversed_study = load_study_with(tmp_path, reference="slow")
     text = write_report(reversed_study, uri, tmp_path / "reversed", log_to_mlflow=False).read_text()
     assert next(line for line in text.splitlines() if line.startswith("| fast | 3 vs 3 |")).endswith("| better |")
@@ -248,7 +253,7 @@ def test_the_report_rebuilds_from_exports_alone_and_the_launcher_counts_them_don
     assert not (tmp_path / "fresh" / "mlflow.db").exists()  # reading a missing store does not create one
 
 
-@pytest.mark.parametrize("name", ["curious_sac", "screen", "ant_screen"])
+@pytest.mark.parametrize("name", ["curious_sac", "screen", "ant_screen", "block_stack_tasks"])
 def test_committed_tables_are_what_the_committed_exports_rebuild(name, tmp_path):
     """The committed results are reproducible: the report of a study's exports alone equals its tables.md."""
     experiments = Path(__file__).resolve().parents[2] / "experiments"
@@ -307,3 +312,82 @@ def test_a_configurations_numbers_do_not_move_when_another_configuration_gains_r
     alone = summary_table(study, "FetchReach", {"slow": results["slow"]}).splitlines()[3]
     assert alone.startswith("| slow | 2/3 ⚠ incomplete | ")
     assert alone == summary_table(study, "FetchReach", results).splitlines()[3]
+
+
+def results_of(finals: dict[str, list[float]]) -> dict:
+    """ConfigResults with one evaluation per seed (seeds 1, 2, ...), their final success ``finals``."""
+    return {
+        label: ConfigResult(label, list(range(1, len(v) + 1)), np.array([100.0]), np.array(v)[:, None])
+        for label, v in finals.items()
+    }
+
+
+def test_several_configurations_against_one_reference_are_counted(tmp_path):
+    configurations = dict(STUDY["configurations"], third={"algorithm": "sac", "algorithm.n_critics": 1})
+    study = load_study_with(tmp_path, configurations=configurations, reference="fast")
+    table = comparison_table(
+        study, "FetchReach", results_of({"fast": [0.2, 0.4, 0.6], "slow": [0.5, 0.7, 0.9], "third": [0.1, 0.3, 0.5]})
+    )
+    assert "| slow | 3 vs 3 |" in table and "| third | 3 vs 3 |" in table
+    # slow above fast in 2 + 3 + 3 = 8 of the 9 pairs (0.5 is above 0.2 and 0.4, 0.7 and 0.9 above all three)
+    assert "| 0.89 [" in next(line for line in table.splitlines() if line.startswith("| slow"))
+    note = table.split("\n\n")[1]
+    assert note.startswith("2 comparisons with fast on FetchReach.")
+    assert "about 0.1 of the 2 would by chance alone; Bonferroni's threshold for 2 comparisons is p < 0.025." in note
+
+
+def test_declared_comparisons_are_the_ones_reported(store):
+    _, uri, tmp_path = store
+    comparisons = {
+        "primary": {"configuration": "slow", "reference": "fast"},
+        "secondary": [{"configuration": "fast", "reference": "slow", "seeds": [1, 2]}],
+    }
+    declared = load_study_with(tmp_path, comparisons=comparisons)
+    assert [(c.role, c.seeds) for c in declared.comparisons] == [("primary", None), ("secondary", (1, 2))]
+    text = write_report(declared, uri, tmp_path / "declared", log_to_mlflow=False).read_text()
+    assert "Against fast:" not in text
+    table = text.split("Declared comparisons:")[1]
+    primary = next(line for line in table.splitlines() if line.startswith("| primary: slow vs fast | 2 vs 3 |"))
+    assert primary.endswith("| U = 0, p = 0.2 | – (fewer than 3 seeds) |")
+    # fast's seeds 1-2 (1.0, 1.0) against slow's (0.4, 0.95): every pair above, P = 1; U = 4, which only 1 of the
+    # C(4, 2) = 6 splits reaches: p = 2/6
+    secondary = next(line for line in table.splitlines() if line.startswith("| secondary: fast vs slow (seeds 1, 2) |"))
+    assert "| 2 vs 2 |" in secondary and "| 1.00 [1.00, 1.00] | U = 4, p = 0.33 |" in secondary
+    assert "2 comparisons on FetchReach (1 primary, 1 secondary); only the primary decides the verdict." in table
+
+
+def test_a_declared_comparison_without_runs_is_shown_as_such(tmp_path):
+    configurations = dict(STUDY["configurations"], third={"algorithm": "sac", "algorithm.n_critics": 1})
+    comparisons = {"primary": {"configuration": "third", "reference": "fast"}}
+    study = load_study_with(tmp_path, configurations=configurations, comparisons=comparisons)
+    table = comparison_table(study, "FetchReach", results_of({"fast": [0.2, 0.4, 0.6]}))
+    assert "| primary: third vs fast | no finished runs on one side | – | – | – | – | – |" in table
+
+
+@pytest.mark.parametrize(
+    ("comparisons", "message"),
+    [
+        ({"primary": {"configuration": "fats", "reference": "slow"}}, "names unknown configuration 'fats'"),
+        ({"primary": {"configuration": "slow", "reference": "slow"}}, "compares 'slow' with itself"),
+        ({"primary": {"configuration": "slow"}}, "must be {configuration: <label>, reference: <label>"),
+        ({"primary": {"configuration": "slow", "reference": "fast", "lam": 2}}, "must be {configuration"),
+        ({"secondary": {"configuration": "slow", "reference": "fast"}}, "'secondary' must be a list"),
+        ({"primary": {"configuration": "slow", "reference": "fast", "seeds": []}}, "non-empty list"),
+        ({"tertiary": []}, "must map primary to one comparison"),
+        (["slow vs fast"], "must map primary to one comparison"),
+    ],
+)
+def test_declared_comparisons_are_checked(tmp_path, comparisons, message):
+    with pytest.raises(ConfigError, match=re.escape(message)):
+        load_study_with(tmp_path, comparisons=comparisons)
+
+
+def test_the_fresh_block_stack_study_declares_its_primary_comparison():
+    study = load_study(Path(__file__).resolve().parents[2] / "experiments" / "block_stack_fresh.yaml")
+    described = [(c.role, c.configuration, c.reference, c.seeds) for c in study.comparisons]
+    assert described == [
+        ("primary", "variance_sac", "sac", None),
+        ("secondary", "no-bonus", "sac", None),
+        ("secondary", "variance_sac", "no-bonus", (101, 102, 103, 104, 105)),
+    ]
+    assert len(study.comparisons_on("BlockStack")) == 3
