@@ -41,6 +41,12 @@ environments:
 panels:
   "BlockStack on fresh seeds: SAC, variance SAC's defaults and eq. (11) without the bonus": [sac, variance_sac, no-bonus]
 reference: sac
+# The comparisons above, as the report makes them (one table row each, counted in its note of comparisons made).
+comparisons:
+  primary: {configuration: variance_sac, reference: sac}
+  secondary:
+    - {configuration: no-bonus, reference: sac}
+    - {configuration: variance_sac, reference: no-bonus, seeds: [101, 102, 103, 104, 105]}
 configurations:
   sac:          {algorithm: sac}
   variance_sac: {algorithm: variance_sac, algorithm.target: eq11, algorithm.lam: 0.2, algorithm.bonus: true}
