@@ -48,6 +48,20 @@ def test_documented_plugin_trains_and_logs_its_hyperparameter(tmp_path):
     assert run.data.metrics["train/bonus"] == pytest.approx(0.2, rel=1e-6)
 
 
+def test_documented_plugin_trains_every_level_of_a_two_level_agent_unchanged(tmp_path):
+    write_doc_files(tmp_path)
+    levels = ("hierarchy.levels=2", "hierarchy.time_scales=[5]", "+hierarchy.algorithm.level1.bonus=0.0")
+    result = run_plugin(tmp_path, "algorithm=optimistic_sac", "algorithm.bonus=0.2", *TINY, *levels)
+    assert result.returncode == 0, result.stderr
+    (run,) = MlflowClient(tracking_uri(tmp_path)).search_runs(experiment_ids=[experiment_id(tmp_path)])
+    assert run.info.status == "FINISHED"
+    assert run.data.metrics["level0/bonus"] == pytest.approx(0.2, rel=1e-6)
+    assert run.data.metrics["level1/bonus"] == 0.0
+    assert run.data.params["hierarchy.levels"] == "2"
+    assert run.data.params["hierarchy.algorithm.level1.bonus"] == "0.0"
+    assert "level1/subgoal_success_rate" in run.data.metrics
+
+
 def test_documented_plugin_validates_its_hyperparameter(tmp_path):
     write_doc_files(tmp_path)
     result = run_plugin(tmp_path, "algorithm=optimistic_sac", "algorithm.bonus=2")
