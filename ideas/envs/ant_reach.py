@@ -7,6 +7,16 @@ The goal's x, y are uniform in ±``goal_range``, z in [0.45, 0.55]; the start x,
 ±``start_range``, resampled until they are more than ``min_start_distance`` from the goal. The arena's walls
 stand at ±7.5 m. One env step holds the action for ``frame_skip`` physics steps of 0.01 s; a motor's torque at
 |action| = 1 is ``motor_gear``. The episode never terminates early (the time limit is the factory's).
+
+The ant is this project's own (``assets/ant_reach.xml``), not gymnasium's Ant-v5, and differs from it in
+what an exploring policy meets. By default it is slowed to a 0.4 s control period
+(``frame_skip`` 40 × 0.01 s; Ant-v5: 5 × 0.01 s = 0.05 s) with gear-30 motors (Ant-v5: gear 150). Its ankles
+bend 45°-85° (Ant-v5: 30°-70°; the hips ±30° in both). Its hip joints sit where Ant-v5's do, 0.28 m from the
+centre of the 0.25 m torso sphere, but no rigid torso-to-hip capsules fill the gap. An episode never ends
+early (Ant-v5 ends one when the torso leaves z ∈ [0.2, 1.0]). Uniformly random actions (how an untrained
+policy explores) put it on its back in 2 of 100 episodes of 500 steps (2 %, 95 % interval 0.2-7 %);
+Ant-v5, played the same way without its early end, in 99 of 100 (median first flip at step 102)
+(``python experiments/ant_random_actions.py --frame-skip 40 --gear 30 --episodes 100 --ant-v5``).
 """
 
 from __future__ import annotations
