@@ -1,0 +1,34 @@
+# Agents of several levels (hierarchy.levels, HAC: ideas/hierarchy.py) against flat agents at the same budget.
+#   python experiments/run_study.py hierarchy --env AntReach --tracking-uri <store>   # runs the seeds still missing
+#   python experiments/report.py hierarchy --tracking-uri none                         # tables and curves
+# Declared before its first run. The comparisons:
+#   - AntReach (the default task and budget, 150,000 env steps): `sac-levels2` (two levels, 25 env steps per
+#     subgoal, 20 subgoals per episode), seeds 1-3. Target: IQM of final test success >= 0.8, so levels cost
+#     little where they are not needed. The flat reference is the curious_sac study's `sac` on AntReach (five
+#     seeds, IQM 0.87, the same settings as pinned here, in bf16 on the machine they ran on); those runs predate
+#     the algorithm.clip_target key, so the study tool cannot reuse them here, and they are not rerun.
+# Seeds of different configurations are not paired.
+name: hierarchy
+seeds: [1, 2, 3]
+threshold: 0.8
+environments:
+  AntReach:                 # curious_sac's AntReach settings
+    algorithm.n_critics: 2
+    env.goal_range: 6.5
+    env.start_range: 6.0
+    env.min_start_distance: 8.0
+    env.distance_threshold: 0.4
+    env.frame_skip: 40
+    env.motor_gear: 30.0
+    env.max_episode_steps: 500
+    n_epochs: 15
+    epoch_steps: 10000      # 150,000 env steps
+    eval_episodes: 20
+    algorithm.gamma: 0.98
+    algorithm.batch_size: 512
+    algorithm.updates_per_step: 0.5
+    algorithm.random_eps: 0.0
+    algorithm.her_priority: uniform
+    algorithm.n_step: 1
+configurations:
+  sac-levels2:  {algorithm: sac, hierarchy.levels: 2, hierarchy.time_scales: [25]}
