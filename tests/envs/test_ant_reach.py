@@ -1,5 +1,6 @@
 """AntReach: start and goal ranges, success radius, observation size."""
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -77,3 +78,21 @@ def test_motor_gear_scales_the_torque():
 def test_impossible_start_distance_is_refused_with_the_key_named():
     with pytest.raises(ConfigError, match=r"^min_start_distance=50 cannot be met"):
         AntReachEnv(min_start_distance=50.0)
+
+
+def test_the_ant_is_as_its_docstring_says_against_ant_v5():
+    """0.4 s control period, gear 30, ankles 45°-85°, hips ±30°, no geom rigid to the torso but its sphere."""
+    env = AntReachEnv()
+    model = env.model
+    assert env.dt == pytest.approx(0.4) and np.all(model.actuator_gear[:, 0] == 30.0)
+    degrees = {
+        mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j): tuple(np.degrees(model.jnt_range[j]).round())
+        for j in np.flatnonzero(model.jnt_type == mujoco.mjtJoint.mjJNT_HINGE)
+    }
+    spans = {tuple(sorted(map(abs, r))) for name, r in degrees.items() if name.startswith("ankle")}
+    hips = {r for name, r in degrees.items() if name.startswith("hip")}
+    assert spans == {(45.0, 85.0)} and hips == {(-30.0, 30.0)}
+    torso = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "torso")
+    on_torso = [g for g in range(model.ngeom) if model.geom_bodyid[g] == torso]
+    assert [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) for g in on_torso] == ["torso"]
+    assert all(model.body_jntnum[b] == 1 for b in range(1, model.nbody)), "a body rigid to its parent"
