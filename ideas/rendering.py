@@ -9,7 +9,7 @@ from __future__ import annotations
 import importlib
 import os
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import gymnasium as gym
@@ -60,15 +60,35 @@ def _init_glfw() -> None:
 def record_episode(
     env: gym.Env, policy: Callable[[dict[str, np.ndarray]], np.ndarray], path: Path, seed: int, fps: int = 25
 ) -> Path:
-    """Run one episode of ``policy`` in an ``rgb_array`` env and write its frames as an animated GIF."""
+    """Run one episode of ``policy`` in an ``rgb_array`` env and write its frames as an animated GIF; a
+    hierarchy's policy (``Framework.test_policy``) has its current subgoals drawn as translucent spheres."""
     from PIL import Image
 
     obs, _ = env.reset(seed=seed)
-    frames = [env.render()]
+    env.render()  # creates the off-screen viewer that subgoal markers are added to
+    frames = []
     for _ in range(env.spec.max_episode_steps):
         obs, *_ = env.step(policy(obs))
-        frames.append(env.render())
+        frames.append(render_with_subgoals(env, getattr(policy, "subgoals", ())))
     env.close()
     images = [Image.fromarray(f) for f in frames]
     images[0].save(path, save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0)
     return path
+
+
+SUBGOAL_RGBA = np.array([1.0, 0.2, 0.2, 0.5], np.float32)
+SUBGOAL_RADIUS = 0.05
+
+
+def render_with_subgoals(env: gym.Env, subgoals: Sequence[np.ndarray]) -> np.ndarray:
+    """One ``rgb_array`` frame with a sphere at every xyz point of every subgoal (goals are stacks of points:
+    a torso, a gripper, blocks)."""
+    import mujoco
+
+    viewer = getattr(getattr(env.unwrapped, "mujoco_renderer", None), "viewer", None)
+    if viewer is not None:
+        for subgoal in subgoals:
+            for point in np.asarray(subgoal, np.float64).reshape(-1, 3):
+                viewer.add_marker(pos=point, size=np.full(3, SUBGOAL_RADIUS), rgba=SUBGOAL_RGBA,
+                                  type=mujoco.mjtGeom.mjGEOM_SPHERE, label="")
+    return env.render()

@@ -19,6 +19,23 @@ def test_video_records_a_gif_artifact(tmp_path, headless_gl):
     assert "test_episode.gif" in {a.path for a in MlflowClient(tracking_uri(tmp_path)).list_artifacts(run.info.run_id)}
 
 
+def test_a_two_level_agents_video_draws_its_subgoals(tmp_path, headless_gl):
+    from ideas.envs.registry import make_env
+    from ideas.rendering import render_with_subgoals
+
+    spec = compose_spec(*TINY, "hierarchy.levels=2", "hierarchy.time_scales=[5]")
+    agent = build_agent(spec)
+    policy = agent.test_policy()
+    env = make_env(spec.env_name, spec.env_params, render_mode="rgb_array")
+    obs, _ = env.reset(seed=0)
+    env.render()
+    env.step(policy(obs))
+    assert len(policy.subgoals) == 1 and policy.subgoals[0].shape == (3,)
+    plain, marked = env.render(), render_with_subgoals(env, policy.subgoals)
+    assert (plain != marked).any(axis=-1).mean() > 0.001  # the sphere covers some pixels of the frame
+    env.close()
+
+
 @pytest.mark.skipif(ctypes.util.find_library("OSMesa") is not None, reason="OSMesa is installed here")
 def test_video_without_a_gl_library_fails_at_startup_with_one_line(tmp_path, monkeypatch):
     monkeypatch.setenv("MUJOCO_GL", "osmesa")  # a backend whose library this machine lacks
