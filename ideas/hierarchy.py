@@ -216,9 +216,11 @@ def level_spaces(env: Any, settings: HierarchySettings) -> list[LevelSpace]:
     boxes = [(env.action_space.low, env.action_space.high)]
     if settings.levels > 1:
         boxes += [goal_box(env)] * (settings.levels - 1)
+    # Seconds per action of each level: a level above the bottom acts once per attempt of the level below.
+    periods = [dt * int(np.prod(horizons[:i])) for i in range(settings.levels)]
     return [
         LevelSpace(i, settings.levels, obs_dim, goal_dim, np.asarray(low, np.float32), np.asarray(high, np.float32),
-                   horizons[i], reward_fn, dt)
+                   horizons[i], reward_fn, periods[i])
         for i, (low, high) in enumerate(boxes)
     ]
 

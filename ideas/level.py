@@ -40,7 +40,8 @@ class LevelSpace:
             H_1 for the bottom of a hierarchy, the episode length over the product of all time scales for
             the top level.
         reward_fn: the env's vectorised reward (achieved (B, g), goal (B, g)) -> (B,), -1 or 0.
-        dt: seconds per env step (for energy-based replay priority).
+        dt: seconds per action of the level (for energy-based replay priority): the env's step at the bottom,
+            H times the level below's above it.
     """
 
     index: int

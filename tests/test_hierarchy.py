@@ -152,6 +152,24 @@ def test_a_flat_agent_is_one_level_acting_for_the_whole_episode():
     assert not any(k.startswith("hierarchy.") for k in compose_spec(*TINY).params(1))
 
 
+def test_a_flat_agents_episode_is_the_plain_goal_env_loop():
+    """levels=1 collects exactly what a flat HER agent's loop collects: reset with the worker's seed, then T
+    exploring actions for the env's own goal, mapped onto the env's action box."""
+    overrides = (*TINY, "algorithm.random_eps=0.3", "seed=5")
+    record = make_agent(*overrides).collect_episode()
+    agent = make_agent(*overrides)
+    env = agent.envs.train
+    obs, _ = env.reset(seed=5)
+    observations, actions = [obs["observation"]], []
+    for _ in range(env.spec.max_episode_steps):
+        actions.append(agent.exploration_action(obs["observation"], obs["desired_goal"]))
+        obs, *_ = env.step(agent.space.to_box(actions[-1]))
+        observations.append(obs["observation"])
+    (episode,) = record.attempts[0]
+    np.testing.assert_array_equal(episode.actions, np.asarray(actions, np.float32))
+    np.testing.assert_array_equal(episode.observations, np.asarray(observations, np.float32))
+
+
 def test_per_level_algorithm_overrides_change_only_their_level():
     spec = compose_spec(
         *TINY, "algorithm=variance_sac", "hierarchy.levels=2", "hierarchy.time_scales=[5]",
