@@ -6,12 +6,13 @@
 from __future__ import annotations
 
 import fcntl
+import logging
 import os
 import sqlite3
 import sys
 import time
-from collections.abc import Iterator, Mapping
-from contextlib import contextmanager
+from collections.abc import Callable, Iterator, Mapping
+from contextlib import closing, contextmanager
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -73,10 +74,12 @@ HTTP_RETRIES = {
 class MlflowTracker:
     """One MLflow run: params, tags, per-epoch metrics and artifacts.
 
-    An unreachable store does not stop training: each call is tried once with bounded retries
-    (:data:`HTTP_RETRIES`), a failure prints one warning line, and metrics wait in memory to be sent with the
-    next epoch's. Whatever is still unsent at the end stays in the run's ``checkpoint.pt`` (its history), and
-    ``resume=<run dir>`` logs it and closes the run once the store is back.
+    An unreachable or busy store does not stop training: each call is tried once with bounded retries
+    (:data:`HTTP_RETRIES`), a failure prints one warning line (MLflow's own tracebacks of it are silenced), and
+    metrics wait in memory to be sent with the next epoch's. Whatever is still unsent at the end stays in the
+    run's ``checkpoint.pt`` (its history), and ``resume=<run dir>`` logs it and closes the run once the store is
+    back. Artifacts that could not be logged are named when the run ends, on stdout and in the tag
+    ``ideas.artifacts_missing``.
     """
 
     def __init__(
@@ -92,15 +95,22 @@ class MlflowTracker:
             os.environ.setdefault(key, value)
         import mlflow
 
+        quiet_mlflow_logs()
         self._mlflow = mlflow
         self._pending: list[tuple[dict[str, float], int, int]] = []
+        self._missing_artifacts: list[str] = []
+        self._artifact_error = ""
         mlflow.set_tracking_uri(tracking_uri)
         if resume_run_id is not None:
             self.run_id = mlflow.start_run(run_id=resume_run_id).info.run_id
             return
-        with store_lock(tracking_uri):
-            mlflow.set_experiment(experiment)
+        with store_lock(tracking_uri) as created:
+            new_experiment = mlflow.get_experiment_by_name(experiment) is None
+            artifacts = mlflow.set_experiment(experiment).artifact_location
             self.run_id = mlflow.start_run(tags=dict(tags)).info.run_id
+        if new_experiment:
+            where = f"new MLflow store {tracking_uri}" if created else tracking_uri
+            print(f"tracking: new experiment '{experiment}' in {where}; its artifacts go to {artifacts}", flush=True)
         try:
             mlflow.log_params({k: param_text(v) for k, v in params.items()})
         except BaseException:
@@ -128,27 +138,30 @@ class MlflowTracker:
         while self._pending:
             metrics, step, stamp = self._pending[0]
             batch = [Metric(key, float(value), stamp, step) for key, value in metrics.items()]
-            if not self._attempt(f"metrics of step {step}", client.log_batch, self.run_id, metrics=batch):
+            if self._attempt(f"metrics of step {step}", client.log_batch, self.run_id, metrics=batch):
                 return False
             self._pending.pop(0)
         return True
 
-    def _attempt(self, what: str, call: Any, *args: Any, **kwargs: Any) -> bool:
+    def _attempt(self, what: str, call: Any, *args: Any, then: str = "", **kwargs: Any) -> str | None:
+        """``call(*args, **kwargs)``; on failure one warning line (ending in ``then``, by default how many
+        epochs of metrics wait) and the reason is returned, else None."""
         try:
             call(*args, **kwargs)
         except Exception as exc:  # an unreachable or failing store: training goes on
             reason = first_line(exc, 200)
-            print(
-                f"warning: tracking: could not record {what} ({reason}); training continues, "
-                f"{len(self._pending)} epoch(s) of metrics waiting",
-                file=sys.stderr,
-            )
-            return False
-        return True
+            then = then or f"training continues, {len(self._pending)} epoch(s) of metrics waiting"
+            print(f"warning: tracking: could not record {what} ({reason}); {then}", file=sys.stderr)
+            return reason
+        return None
 
     def log_artifact(self, path: Path) -> None:
-        """Upload one file (a failure is reported, not raised)."""
-        self._attempt(f"artifact {path.name}", self._mlflow.log_artifact, str(path))
+        """Upload one file (a failure is reported, not raised, and named again when the run ends)."""
+        then = "the file stays in the run directory"
+        reason = self._attempt(f"artifact {path.name}", self._mlflow.log_artifact, str(path), then=then)
+        if reason is not None:
+            self._missing_artifacts.append(path.name)
+            self._artifact_error = reason
 
     def set_tag(self, key: str, value: str) -> None:
         """Set a tag on the run (a failure is reported, not raised)."""
@@ -158,6 +171,7 @@ class MlflowTracker:
         """Close the run with ``status``; with metrics still unsent it stays open, to be closed on resume."""
         if self._mlflow.active_run() is None:
             return
+        self._report_missing_artifacts()
         if not self._send_pending():
             print(
                 f"warning: tracking: {self.unsent_epochs} epoch(s) of metrics and the run's end ({status}) were not "
@@ -166,47 +180,124 @@ class MlflowTracker:
                 file=sys.stderr,
             )
             return
-        if not self._attempt(f"the run's end ({status})", self._mlflow.end_run, status=status):
+        if self._attempt(f"the run's end ({status})", self._mlflow.end_run, status=status):
             print("warning: tracking: resume=<run dir> closes the run once the store is back", file=sys.stderr)
+
+    def _report_missing_artifacts(self) -> None:
+        """The artifacts that could not be logged, as a summary line and the tag ``ideas.artifacts_missing``."""
+        if not self._missing_artifacts:
+            return
+        names = ", ".join(self._missing_artifacts)
+        self.set_tag(MISSING_ARTIFACTS_TAG, f"{names} ({self._artifact_error})"[:500])
+        print(f"  not in MLflow: {names} ({self._artifact_error}); they are only in the run directory", flush=True)
+
+
+MISSING_ARTIFACTS_TAG = "ideas.artifacts_missing"
+# MLflow's loggers whose INFO lines (store creation, a new experiment) are replaced by one line of ours.
+CHATTY_LOGGERS = ("mlflow.store.db.utils", "mlflow.tracking.fluent")
+
+
+class _QuietMlflow(logging.Filter):
+    """Drops MLflow's INFO lines and the SQLAlchemy tracebacks it logs before re-raising a failed call (the
+    tracker reports that failure in one warning line)."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return record.levelno >= logging.WARNING and not record.getMessage().startswith("SQLAlchemy database error")
+
+
+def quiet_mlflow_logs() -> None:
+    """Silence :data:`CHATTY_LOGGERS` as :class:`_QuietMlflow` says (once per process)."""
+    for name in CHATTY_LOGGERS:
+        logger = logging.getLogger(name)
+        if not any(isinstance(f, _QuietMlflow) for f in logger.filters):
+            logger.addFilter(_QuietMlflow())
+
+
+SUPPORTED = (
+    "set mlflow.tracking_uri to sqlite:///<file>, http(s)://<server>, a database "
+    "(postgresql://, mysql://, mssql://, with its driver) or databricks[://<profile>]"
+)
+# The databases MLflow keeps runs in (SQLAlchemy dialects), and the pip package of each driver SQLAlchemy imports.
+SQL_SCHEMES = ("postgresql", "mysql", "mssql")
+DRIVER_PACKAGES = {
+    "psycopg2": "psycopg2-binary",
+    "psycopg": "psycopg[binary]",
+    "mysqldb": "mysqlclient",
+    "pymysql": "PyMySQL",
+    "pyodbc": "pyodbc",
+    "pg8000": "pg8000",
+}
+# What each driver calls its connection timeout (seconds), so that checking an unreachable database is bounded.
+CONNECT_TIMEOUT = {
+    "psycopg2": "connect_timeout",
+    "psycopg": "connect_timeout",
+    "mysqldb": "connect_timeout",
+    "pymysql": "connect_timeout",
+    "pyodbc": "timeout",
+    "pg8000": "timeout",
+}
+# A locked SQLite store (another process writing) is waited for this long, with a notice every LOCK_NOTICE_S.
+LOCK_WAIT_S = 30.0
+LOCK_NOTICE_S = 10.0
+LOCK_RETRY_S = 0.25
 
 
 def tracking_uri_problem(uri: str) -> str | None:
-    """One line if runs cannot be recorded at ``uri`` (malformed, unwritable, unreachable), else None."""
-    fix = "set mlflow.tracking_uri to sqlite:///<file> or http(s)://<server>"
+    """One line if runs cannot be recorded at ``uri`` (malformed, unwritable, unreachable, not MLflow, locked
+    for longer than :data:`LOCK_WAIT_S`), else None."""
     scheme, sep, rest = uri.partition(":")
-    if not sep or scheme not in ("sqlite", "file", "http", "https", "databricks"):
-        return f"mlflow.tracking_uri={uri} is not a tracking URI MLflow knows; {fix}"
+    dialect = scheme.partition("+")[0]
+    if scheme == "databricks":
+        return _databricks_problem(uri, rest)
+    if not sep or (scheme not in ("sqlite", "file", "http", "https") and dialect not in SQL_SCHEMES):
+        return f"mlflow.tracking_uri={uri} is not a tracking URI MLflow knows; {SUPPORTED}"
     if scheme == "sqlite":
-        if not rest.startswith("///") or len(rest) <= 3:
-            return f"mlflow.tracking_uri={uri} is malformed (expected sqlite:///<path of the .db file>); {fix}"
-        db = Path(rest[3:])
-        return _unwritable(db.parent, uri, fix) or _damaged_store(db, uri)
+        return _sqlite_problem(uri, rest)
+    if dialect in SQL_SCHEMES:
+        return _database_problem(uri)
     if scheme == "file":
         if os.environ.get("MLFLOW_ALLOW_FILE_STORE", "").lower() != "true":
             return (
                 f"mlflow.tracking_uri={uri}: MLflow {_mlflow_version()} refuses its file store (maintenance mode); "
-                f"{fix} (or set MLFLOW_ALLOW_FILE_STORE=true to use it anyway)"
+                f"{SUPPORTED} (or set MLFLOW_ALLOW_FILE_STORE=true to use it anyway)"
             )
-        return _unwritable(Path(rest.removeprefix("//")), uri, fix)
-    if scheme in ("http", "https"):
-        return _unreachable(uri, fix)
-    return None
+        return _unwritable(Path(rest.removeprefix("//")), uri)
+    return _unreachable(uri) or _not_mlflow(uri)
 
 
-def _unwritable(folder: Path, uri: str, fix: str) -> str | None:
+def _sqlite_problem(uri: str, rest: str) -> str | None:
+    if not rest.startswith("///") or len(rest) <= 3:
+        return f"mlflow.tracking_uri={uri} is malformed (expected sqlite:///<path of the .db file>); {SUPPORTED}"
+    if ":memory:" in rest or "mode=memory" in rest:
+        return (
+            f"mlflow.tracking_uri={uri} is an in-memory database: the run would be lost when the process ends; "
+            "use a file, e.g. mlflow.tracking_uri=sqlite:///mlflow.db"
+        )
+    db = Path(rest[3:])
+    return _unwritable(db.parent, uri) or _damaged_store(db, uri)
+
+
+def _unwritable(folder: Path, uri: str) -> str | None:
     blocker = unwritable_ancestor(folder)
-    return None if blocker is None else f"mlflow.tracking_uri={uri}: {blocker} is not a writable folder; {fix}"
+    return None if blocker is None else f"mlflow.tracking_uri={uri}: {blocker} is not a writable folder; {SUPPORTED}"
 
 
 def experiment_problem(uri: str, experiment: str) -> str | None:
-    """One line if ``experiment`` was deleted in the SQLite store at ``uri`` (MLflow refuses to log into it)."""
+    """One line if MLflow would refuse to log into ``experiment`` at ``uri``: deleted in the SQLite store, or not
+    a workspace path on Databricks."""
+    if uri.partition(":")[0] == "databricks" and not experiment.startswith("/"):
+        return (
+            f"mlflow.experiment={experiment}: a Databricks workspace names experiments by their path; "
+            f"pass one, e.g. mlflow.experiment=/Users/<you>/{experiment}"
+        )
     db = Path(uri.removeprefix("sqlite:///"))
     if not uri.startswith("sqlite:///") or not db.exists():
         return None
-    with sqlite3.connect(f"file:{db}?mode=ro", uri=True) as connection:
-        row = connection.execute(
-            "SELECT experiment_id, lifecycle_stage FROM experiments WHERE name = ?", (experiment,)
-        ).fetchone()
+    query = "SELECT experiment_id, lifecycle_stage FROM experiments WHERE name = ?"
+    try:
+        row = _read_when_free(db, lambda connection: connection.execute(query, (experiment,)).fetchone())
+    except StoreLocked:
+        return _locked(db, uri)
     if row is None or row[1] != "deleted":
         return None
     return (
@@ -215,15 +306,58 @@ def experiment_problem(uri: str, experiment: str) -> str | None:
     )
 
 
+class StoreLocked(Exception):
+    """Another process held the SQLite store for longer than :data:`LOCK_WAIT_S`."""
+
+
+def _read_when_free(db: Path, read: Callable[[sqlite3.Connection], Any]) -> Any:
+    """``read(connection)`` on the SQLite file ``db`` (read-only), retried while another process holds it locked,
+    for up to :data:`LOCK_WAIT_S` with a notice on stderr every :data:`LOCK_NOTICE_S`.
+
+    Raises:
+        StoreLocked: still locked after the wait.
+        sqlite3.Error: anything else (not an SQLite file, ...).
+    """
+    started = time.monotonic()
+    noticed = None
+    while True:
+        try:
+            with closing(sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=0.0)) as connection:
+                return read(connection)
+        except sqlite3.OperationalError as exc:
+            if "locked" not in str(exc) and "busy" not in str(exc):
+                raise
+        waited = time.monotonic() - started
+        if waited >= LOCK_WAIT_S:
+            raise StoreLocked(str(db))
+        if noticed is None or waited - noticed >= LOCK_NOTICE_S:
+            noticed = waited
+            print(
+                f"waiting: tracking: {db} is locked by another process; retrying for up to {LOCK_WAIT_S:g} s "
+                f"({waited:.0f} s so far)",
+                file=sys.stderr,
+                flush=True,
+            )
+        time.sleep(LOCK_RETRY_S)
+
+
+def _locked(db: Path, uri: str) -> str:
+    return (
+        f"mlflow.tracking_uri={uri}: {db} is locked by another process (still after {LOCK_WAIT_S:g} s); "
+        "start again once that process is done with it"
+    )
+
+
 def _damaged_store(db: Path, uri: str) -> str | None:
-    """One line if the SQLite file ``db`` exists but is no complete MLflow store (e.g. a migration was cut off)."""
+    """One line if the SQLite file ``db`` exists but is no complete MLflow store (e.g. a migration was cut off),
+    or stays locked by another process."""
     if not db.exists():
         return None
     fix = f"move it away (mv {db} {db}.broken) and start again, or choose another mlflow.tracking_uri"
     try:
-        with sqlite3.connect(f"file:{db}?mode=ro", uri=True) as connection:
-            tables = {row[0] for row in connection.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
-            versions = connection.execute("SELECT count(*) FROM alembic_version").fetchone()[0] if tables else 0
+        tables, versions = _read_when_free(db, _schema)
+    except StoreLocked:
+        return _locked(db, uri)
     except sqlite3.Error as exc:
         return f"mlflow.tracking_uri={uri}: {db} is not a readable SQLite store ({exc}); {fix}"
     leftovers = sorted(t for t in tables if t.startswith("_alembic_tmp"))
@@ -233,42 +367,158 @@ def _damaged_store(db: Path, uri: str) -> str | None:
     return None
 
 
+def _schema(connection: sqlite3.Connection) -> tuple[set[str], int]:
+    """The tables of an SQLite store and how many rows its ``alembic_version`` has (0 without tables)."""
+    tables = {row[0] for row in connection.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+    versions = connection.execute("SELECT count(*) FROM alembic_version").fetchone()[0] if tables else 0
+    return tables, versions
+
+
+def _database_problem(uri: str) -> str | None:
+    """One line if MLflow cannot keep runs in the database at ``uri`` (its driver missing, unreachable)."""
+    from sqlalchemy import create_engine
+    from sqlalchemy.engine import make_url
+    from sqlalchemy.exc import ArgumentError, NoSuchModuleError
+
+    try:
+        url = make_url(uri)
+        dialect = url.get_dialect()
+    except (ArgumentError, NoSuchModuleError, ValueError) as exc:
+        return f"mlflow.tracking_uri={uri} is malformed ({first_line(exc, 200)}); {SUPPORTED}"
+    shown = url.render_as_string(hide_password=True)
+    driver = url.get_driver_name()
+    try:
+        dialect.import_dbapi()
+    except ImportError as exc:
+        package = DRIVER_PACKAGES.get(driver, driver)
+        return f"mlflow.tracking_uri={shown} needs the database driver {driver} ({exc}); pip install {package}"
+    timeout = {CONNECT_TIMEOUT[driver]: 10} if driver in CONNECT_TIMEOUT else {}
+    try:
+        create_engine(url, connect_args=timeout).connect().close()
+    except Exception as exc:  # any driver's connection error
+        return f"mlflow.tracking_uri={shown} is unreachable ({first_line(exc, 200)}); start the database or {SUPPORTED}"
+    return None
+
+
+def _databricks_problem(uri: str, rest: str) -> str | None:
+    """One line if ``databricks`` / ``databricks://<profile>`` has no credentials to use (checked without
+    contacting the workspace: MLflow's own calls are bounded by :data:`HTTP_RETRIES`)."""
+    if rest and not rest.startswith("//"):
+        return f"mlflow.tracking_uri={uri} is malformed (expected databricks or databricks://<profile>); {SUPPORTED}"
+    profile = rest.removeprefix("//").partition(":")[0] or None
+    if profile is None and os.environ.get("DATABRICKS_HOST") and _databricks_secret_in_env():
+        return None
+    config = Path(os.environ.get("DATABRICKS_CONFIG_FILE", Path.home() / ".databrickscfg"))
+    section = profile or "DEFAULT"
+    if section in _config_sections(config):
+        return None
+    where = f"no profile [{section}] in {config}"
+    env = "" if profile else "set DATABRICKS_HOST and DATABRICKS_TOKEN, or "
+    return (
+        f"mlflow.tracking_uri={uri} has no Databricks credentials ({where}); "
+        f"{env}add the profile with databricks configure{' --profile ' + profile if profile else ''}"
+    )
+
+
+def _databricks_secret_in_env() -> bool:
+    """Whether the environment holds a Databricks token or OAuth client secret."""
+    return bool(os.environ.get("DATABRICKS_TOKEN") or os.environ.get("DATABRICKS_CLIENT_SECRET"))
+
+
+def _config_sections(path: Path) -> set[str]:
+    """The profile names of a ``.databrickscfg`` file (none if it is missing or unreadable)."""
+    import configparser
+
+    parser = configparser.ConfigParser()
+    try:
+        parser.read(path)
+    except (configparser.Error, OSError):
+        return set()
+    return set(parser.sections()) | ({"DEFAULT"} if parser.defaults() else set())
+
+
 def _mlflow_version() -> str:
     from importlib.metadata import version
 
     return version("mlflow")
 
 
-def _unreachable(uri: str, fix: str) -> str | None:
+def _unreachable(uri: str) -> str | None:
     import urllib.error
     import urllib.request
 
     try:
         urllib.request.urlopen(uri.rstrip("/") + "/health", timeout=5).close()
     except (urllib.error.URLError, OSError, ValueError) as exc:
-        return f"mlflow.tracking_uri={uri} is unreachable ({getattr(exc, 'reason', exc)}); start the server or {fix}"
+        return (
+            f"mlflow.tracking_uri={uri} is unreachable ({getattr(exc, 'reason', exc)}); start the server or {SUPPORTED}"
+        )
     return None
 
 
+MLFLOW_PROBE = "/api/2.0/mlflow/experiments/search?max_results=1"
+
+
+def _not_mlflow(uri: str) -> str | None:
+    """One line if the server at ``uri`` answers, but not as an MLflow tracking server (or refuses this user)."""
+    import base64
+    import json
+    import urllib.error
+    import urllib.request
+
+    request = urllib.request.Request(uri.rstrip("/") + MLFLOW_PROBE)
+    if os.environ.get("MLFLOW_TRACKING_TOKEN"):
+        request.add_header("Authorization", f"Bearer {os.environ['MLFLOW_TRACKING_TOKEN']}")
+    elif os.environ.get("MLFLOW_TRACKING_USERNAME"):
+        user = f"{os.environ['MLFLOW_TRACKING_USERNAME']}:{os.environ.get('MLFLOW_TRACKING_PASSWORD', '')}"
+        request.add_header("Authorization", "Basic " + base64.b64encode(user.encode()).decode())
+    try:
+        with urllib.request.urlopen(request, timeout=10) as response:
+            json.loads(response.read())
+    except urllib.error.HTTPError as exc:
+        if exc.code in (401, 403):
+            return (
+                f"mlflow.tracking_uri={uri} refused this user (HTTP {exc.code}); set MLFLOW_TRACKING_USERNAME and "
+                "MLFLOW_TRACKING_PASSWORD (or MLFLOW_TRACKING_TOKEN)"
+            )
+        return _not_mlflow_line(uri, f"HTTP {exc.code}")
+    except (urllib.error.URLError, OSError) as exc:
+        return (
+            f"mlflow.tracking_uri={uri} is unreachable ({getattr(exc, 'reason', exc)}); start the server or {SUPPORTED}"
+        )
+    except ValueError:
+        return _not_mlflow_line(uri, "not JSON")
+    return None
+
+
+def _not_mlflow_line(uri: str, answer: str) -> str:
+    return (
+        f"mlflow.tracking_uri={uri} answers, but is not an MLflow tracking server (GET {MLFLOW_PROBE.split('?')[0]}: "
+        f"{answer}); point it at the server started by mlflow server, or {SUPPORTED}"
+    )
+
+
 @contextmanager
-def store_lock(tracking_uri: str) -> Iterator[None]:
-    """Serialise the creation of an SQLite store, and make it atomic as seen from outside.
+def store_lock(tracking_uri: str) -> Iterator[bool]:
+    """Serialise the creation of an SQLite store, and make it atomic as seen from outside; yields whether the
+    store was created.
 
     Parallel runs on a new ``mlflow.db`` would race its migrations, and a Ctrl-C during them would leave a
     half-migrated file that no run can open. Under the lock, a missing store is built in a temporary file and
     renamed into place only when complete; an interrupted build leaves no store, and the next run builds it.
     """
     if not tracking_uri.startswith("sqlite:///"):
-        yield
+        yield False
         return
     db = Path(tracking_uri.removeprefix("sqlite:///"))
     db.parent.mkdir(parents=True, exist_ok=True)
     with open(db.with_name(db.name + ".lock"), "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         try:
-            if not db.exists():
+            created = not db.exists()
+            if created:
                 _build_store(db)
-            yield
+            yield created
         finally:
             fcntl.flock(lock, fcntl.LOCK_UN)
 
