@@ -37,6 +37,7 @@ GRIPPER_START_OFFSET = np.array([-0.498, 0.005, -0.431 + 0.2])
 GRIPPER_QUAT = np.array([1.0, 0.0, 1.0, 0.0])
 ROBOT_QPOS = {"robot0:slide0": 0.405, "robot0:slide1": 0.48, "robot0:slide2": 0.0}
 MAX_ACTION_DELTA = 0.05
+LIFT = 0.1  # the goal space reaches this far above the highest goal: room to carry a block over the tower
 
 
 def scene_xml(n_blocks: int) -> str:
@@ -186,6 +187,19 @@ class BlockStackEnv(MujocoRobotEnv):
             positions.insert(0, grip_pos)
         achieved = np.concatenate(positions)
         return {"observation": np.concatenate(parts), "achieved_goal": achieved, "desired_goal": self.goal.copy()}
+
+    def goal_space_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """(low, high) of every goal component, repeated for each: x, y over the table top, z from the table's
+        surface to ``LIFT`` above the highest goal (the gripper's with ``gripper_goal="above"``, else the top
+        block's)."""
+        table = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, "table0")
+        centre, half = self.model.body_pos[table][:2], self.model.geom_size[self.model.body_geomadr[table]][:2]
+        highest = TABLE_TOP + (self.n_blocks - 0.5) * EDGE
+        if self.gripper_goal == "above":
+            highest += self.gripper_height
+        components = self.n_blocks + (self.gripper_goal == "above")
+        low, high = np.array([*(centre - half), TABLE_TOP]), np.array([*(centre + half), highest + LIFT])
+        return np.tile(low, components), np.tile(high, components)
 
     def goal_distances(self, achieved_goal: np.ndarray, desired_goal: np.ndarray) -> np.ndarray:
         """Distance of every goal component: (..., 3·k) goals -> (..., k)."""
