@@ -19,7 +19,10 @@ from tests.conftest import TINY, TRAIN, experiment_id, run_train, tracking_uri
 
 BAD_INPUT = [
     ("algorithm=nope", "error: unknown algorithm 'nope'; available: sac, variance_sac"),
-    ("env=Nowhere", "error: unknown env 'Nowhere'; available: AntReach, BlockStack, FetchPush, FetchReach"),
+    (
+        "env=Nowhere",
+        "error: unknown env 'Nowhere'; available: AntFourRooms, AntReach, BlockStack, FetchPush, FetchReach",
+    ),
     ("nokey=1", "error: Could not override 'nokey'."),
     ("seed=abc", "error: seed=abc has the wrong type: expected an integer"),
     ("n_epochs=0", "error: n_epochs=0 is out of range"),
@@ -121,7 +124,7 @@ def test_help_lists_the_config_groups(tmp_path):
     result = run_train(tmp_path, "--help")
     assert result.returncode == 0
     assert "algorithm: sac, variance_sac" in result.stdout
-    assert "env: AntReach, BlockStack, FetchPush, FetchReach" in result.stdout
+    assert "env: AntFourRooms, AntReach, BlockStack, FetchPush, FetchReach" in result.stdout
     assert "  algorithm.gamma=0.95  (a float in (0, 1)) discount factor γ" in result.stdout
 
 

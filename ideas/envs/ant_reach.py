@@ -60,6 +60,7 @@ class AntGoalEnv(MujocoEnv):
         render_mode: str | None,
         width: int,
         height: int,
+        camera_name: str = "track",
     ) -> None:
         self.distance_threshold = distance_threshold
         self.goal = np.array([0.0, 0.0, 0.5])
@@ -73,7 +74,7 @@ class AntGoalEnv(MujocoEnv):
             render_mode=render_mode,
             width=width,
             height=height,
-            camera_name="track",
+            camera_name=camera_name,
         )
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.dt)}
         self.model.actuator_gear[:, 0] = motor_gear

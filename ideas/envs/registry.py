@@ -67,6 +67,17 @@ class AntReachParameters:
             )
 
 
+@dataclass(frozen=True)
+class AntFourRoomsParameters:
+    """Settings of AntFourRooms (ideas/envs/ant_four_rooms.py)."""
+
+    door_width: float = hyper(2.0, "width of each doorway (m); the ant's feet span 1.1-1.6 m", low=1.0, high=7.0)
+    distance_threshold: float = hyper(0.4, "success radius around the goal (m)", low=0.0, low_open=True)
+    frame_skip: int = hyper(40, "physics steps of 0.01 s per env step: the control period is frame_skip·0.01 s", low=1)
+    motor_gear: float = hyper(30.0, "torque of each leg motor at |action| = 1 (MJCF gear)", low=0.0, low_open=True)
+    max_episode_steps: int = hyper(500, "steps per episode", low=1)
+
+
 class SpaceSizes(NamedTuple):
     """The lengths of an env's observation, goal (desired and achieved) and action vectors."""
 
@@ -145,13 +156,21 @@ ENVS: dict[str, EnvEntry] = {
         lambda p: p.max_episode_steps,
         lambda p: SpaceSizes(29, 3, 8),
     ),
+    "AntFourRooms": EnvEntry(
+        "ideas/AntFourRooms-v0",
+        AntFourRoomsParameters,
+        _register_own("ideas/AntFourRooms-v0", "ideas.envs.ant_four_rooms:AntFourRoomsEnv", 500),
+        _env_kwargs,
+        lambda p: p.max_episode_steps,
+        lambda p: SpaceSizes(29, 3, 8),
+    ),
 }
 
 
 def register_gymnasium_ids() -> None:
-    """Register this project's envs with gymnasium (``ideas/BlockStack-v0``, 50 steps, and
-    ``ideas/AntReach-v0``, 500 steps), so ``gym.make`` builds them from any gymnasium code."""
-    for name in ("BlockStack", "AntReach"):
+    """Register this project's envs with gymnasium (``ideas/BlockStack-v0``, 50 steps, ``ideas/AntReach-v0``,
+    500 steps, and ``ideas/AntFourRooms-v0``, 500 steps), so ``gym.make`` builds them from any gymnasium code."""
+    for name in ("BlockStack", "AntReach", "AntFourRooms"):
         ENVS[name].register()
 
 

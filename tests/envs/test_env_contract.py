@@ -72,7 +72,9 @@ def test_rgb_array_render_is_an_image(name, headless_gl):
     env.close()
 
 
-@pytest.mark.parametrize(("gym_id", "steps"), [("ideas/BlockStack-v0", 50), ("ideas/AntReach-v0", 500)])
+@pytest.mark.parametrize(
+    ("gym_id", "steps"), [("ideas/BlockStack-v0", 50), ("ideas/AntReach-v0", 500), ("ideas/AntFourRooms-v0", 500)]
+)
 def test_importing_the_package_registers_gymnasium_ids_that_pass_the_checker(gym_id, steps, monkeypatch):
     import gymnasium as gym
     from gymnasium.utils.env_checker import check_env
@@ -83,6 +85,28 @@ def test_importing_the_package_registers_gymnasium_ids_that_pass_the_checker(gym
     env = gym.make(gym_id)
     assert env.spec.max_episode_steps == steps
     check_env(env.unwrapped, skip_render_check=True)
+
+
+@pytest.mark.parametrize(
+    ("name", "overrides"),
+    [
+        ("AntReach", ()),
+        ("AntFourRooms", ()),
+        ("BlockStack", ()),
+        ("BlockStack", ("env.n_blocks=2", "env.gripper_goal=none")),
+    ],
+)
+def test_the_declared_goal_space_holds_the_goals_and_starts_of_resets(name, overrides):
+    """``goal_space_bounds()``, the box a level above the bottom proposes subgoals in, fits the goal vector and
+    holds every goal and every starting achieved goal."""
+    env = build(name, *overrides)
+    low, high = env.unwrapped.goal_space_bounds()
+    shape = env.observation_space["desired_goal"].shape
+    assert low.shape == high.shape == shape and np.all(low < high)
+    for seed in range(10):
+        obs, _ = env.reset(seed=seed)
+        for key in ("desired_goal", "achieved_goal"):
+            assert np.all((low <= obs[key]) & (obs[key] <= high)), (seed, key, obs[key])
 
 
 def test_stable_baselines3_trains_on_blockstack_through_gymnasium(tmp_path):

@@ -6,7 +6,10 @@ from mlflow.tracking import MlflowClient
 from tests.conftest import experiment_id, run_train, tracking_uri
 
 
-@pytest.mark.parametrize(("env", "steps"), [("BlockStack", "epoch_steps=100"), ("AntReach", "epoch_steps=500")])
+@pytest.mark.parametrize(
+    ("env", "steps"),
+    [("BlockStack", "epoch_steps=100"), ("AntReach", "epoch_steps=500"), ("AntFourRooms", "epoch_steps=500")],
+)
 def test_environment_trains_for_a_few_hundred_steps(tmp_path, env, steps):
     args = (
         f"env={env}",

@@ -1,0 +1,19 @@
+# @package _global_
+# AntFourRooms (ideas/envs/ant_four_rooms.py): AntReach's ant walks its torso to a goal in another of four rooms.
+# Choosing env=AntFourRooms also brings its budget, evaluation and algorithm settings below; the command line wins.
+# They are framework-level keys, so every plugin inherits them.
+env:
+  name: AntFourRooms
+  door_width: 2.0           # as HAC's Ant Four Rooms; the ant's feet span 1.1-1.6 m
+  distance_threshold: 0.4
+  frame_skip: 40            # physics steps of 0.01 s per env step: a 0.4 s control period, as AntReach
+  motor_gear: 30.0          # torque of each leg motor at |action| = 1, as AntReach
+  max_episode_steps: 500    # a scripted trot through the doorways first reaches the goal after 49-114 steps (10 seeds)
+n_epochs: 25
+epoch_steps: 20000          # 500,000 env steps (1,000 episodes), evaluated every 20,000 (20 episodes of 500 steps)
+eval_episodes: 20
+algorithm:
+  gamma: 0.99               # the way through the doorways is 10 m on average, up to 18: ~100-180 steps of walking;
+                            # 0.98^150 = 0.05, 0.99^150 = 0.22
+  batch_size: 512
+  updates_per_step: 0.5     # 256 samples per env step, as AntReach
