@@ -22,7 +22,8 @@ class HierarchySettings:
         1, "levels of the agent (1: flat; 2+: HAC subgoals, each level trained by the plugin)", low=1, high=MAX_LEVELS
     )
     time_scales: tuple[int, ...] = hyper(
-        (), "H of each level above the bottom, bottom-up: actions of the level below per subgoal", low=2
+        (), "H of each level above the bottom, bottom-up: actions of the level below per subgoal (unused at levels=1)",
+        low=2,
     )
     subgoal_test_rate: float = hyper(
         0.3, "probability that the levels below try a subgoal without exploration noise", low=0.0, high=1.0
@@ -73,8 +74,10 @@ def parse_hierarchy(values: Mapping[str, Any]) -> tuple[HierarchySettings, dict[
     """
     values = dict(values)
     overrides = values.pop("algorithm", None) or {}
-    if not values.get("time_scales"):
-        values.pop("time_scales", None)  # an empty list: no level above the bottom
+    if not values.get("time_scales") or values.get("levels", 1) == 1:
+        # An empty list, or a flat agent: no level above the bottom (an env's config may bring time scales for
+        # its levels, which `hierarchy.levels=1` alone then sets aside).
+        values.pop("time_scales", None)
     settings = parse(HierarchySettings, values, "hierarchy")
     if not isinstance(overrides, Mapping):
         raise ConfigError(f"hierarchy.algorithm must map level<i> to algorithm keys, e.g. {EXAMPLE}")

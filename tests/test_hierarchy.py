@@ -170,6 +170,12 @@ def test_a_flat_agents_episode_is_the_plain_goal_env_loop():
     np.testing.assert_array_equal(episode.observations, np.asarray(observations, np.float32))
 
 
+def test_ant_four_rooms_brings_two_levels_and_levels_1_trains_it_flat():
+    assert compose_spec("env=AntFourRooms").hierarchy == HierarchySettings(2, (25,))
+    flat = compose_spec("env=AntFourRooms", "hierarchy.levels=1")
+    assert flat.hierarchy == HierarchySettings() and len(flat.level_hps) == 1
+
+
 def test_per_level_algorithm_overrides_change_only_their_level():
     spec = compose_spec(
         *TINY, "algorithm=variance_sac", "hierarchy.levels=2", "hierarchy.time_scales=[5]",

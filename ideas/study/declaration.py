@@ -220,8 +220,14 @@ def resolve_study_path(name_or_path: str, folder: Path) -> Path:
     return path if path.suffix in (".yaml", ".yml") else folder / f"{name_or_path}.yaml"
 
 
+# Params a flat run does not log (``RunSpec.hierarchy_params``), with the value a flat run has.
+FLAT_RUN_PARAMS = {"hierarchy.levels": "1"}
+
+
 def matches(params: dict[str, str], overrides: dict[str, Any]) -> bool:
-    """Whether an MLflow run's params agree with ``overrides`` (group choices compare with ``<group>.name``)."""
+    """Whether an MLflow run's params agree with ``overrides`` (group choices compare with ``<group>.name``; a
+    run without ``hierarchy.*`` params was a flat agent)."""
+    params = FLAT_RUN_PARAMS | params
     for key, value in overrides.items():
         param_key = f"{key}.name" if key in ("algorithm", "env") else key
         if param_key not in params or not _same(params[param_key], value):

@@ -159,6 +159,15 @@ def test_params_match_overrides_by_value():
     assert not matches({"algorithm.hidden": "[16,16]"}, {"algorithm.hidden": [16]})
 
 
+def test_a_run_without_hierarchy_params_was_a_flat_agent():
+    flat = {"algorithm.name": "sac", "seed": "1"}
+    two = flat | {"hierarchy.levels": "2", "hierarchy.time_scales": "[25]"}
+    assert matches(flat, {"algorithm": "sac", "hierarchy.levels": 1})
+    assert not matches(flat, {"algorithm": "sac", "hierarchy.levels": 2})
+    assert matches(two, {"hierarchy.levels": 2, "hierarchy.time_scales": [25]})
+    assert not matches(two, {"hierarchy.levels": 1})
+
+
 def test_declared_study_of_the_paper_loads():
     study = load_study(Path(__file__).resolve().parents[2] / "experiments" / "curious_sac.yaml")
     assert len(study.seeds) >= 5

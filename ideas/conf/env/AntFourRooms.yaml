@@ -17,3 +17,6 @@ algorithm:
                             # 0.98^150 = 0.05, 0.99^150 = 0.22
   batch_size: 512
   updates_per_step: 0.5     # 256 samples per env step, as AntReach
+hierarchy:                  # the task levels are for (HAC's Ant Four Rooms); hierarchy.levels=1 trains it flat
+  levels: 2
+  time_scales: [25]         # 20 subgoals of 25 steps; a scripted trot covers 2-3 m in 13-19 steps
