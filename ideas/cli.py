@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import contextlib
-import re
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
 
@@ -13,63 +12,148 @@ from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from ideas import mpi
+from ideas.command_line import CommandLine, command_line_problem, composed, output_dir_problem
 from ideas.exit_codes import EXIT_BAD_INPUT
 from ideas.failures import first_line
 from ideas.hyperparameters import ConfigError
 
 if TYPE_CHECKING:
-    from ideas.checkpoint import TrainingCheckpoint
     from ideas.config import RunSpec
+    from ideas.resume import Resumption
 
 
 @dataclass
 class ValidatedRun:
-    """A command line that passed every check: the run, its config and where it writes."""
+    """A command line that passed every check: the run, its config and, for a resume, where it continues."""
 
     spec: RunSpec
     config: dict[str, Any]
-    output_dir: Path
-    resumed: TrainingCheckpoint | None
+    resumed: Resumption | None
 
 
-def validate(config: dict[str, Any], overrides: list[str], output_dir: Path) -> ValidatedRun:
+@dataclass
+class Preflight:
+    """What :func:`preflight` settled before Hydra starts.
+
+    Attributes:
+        overrides: Hydra overrides to add (a resume's: its own run directory, its Hydra files beside the run's).
+        run: the validated run (None for a sweep, whose jobs are validated as they start, or for ``--cfg``).
+        lock: a resumed run's directory, already claimed (see :mod:`ideas.run_directory`).
+    """
+
+    overrides: list[str] = field(default_factory=list)
+    run: ValidatedRun | None = None
+    lock: IO[str] | None = None
+
+
+def preflight(argv: list[str], config_dir: Path) -> Preflight:
+    """Every check of a command line before Hydra starts: nothing is created when one fails (no run folder, no
+    MLflow store), and no torch, MLflow or gymnasium is imported for a mistake on the command line itself.
+
+    Command lines with flags that change where the config comes from are left to Hydra.
+
+    Raises:
+        ConfigError: one line naming the problem and the fix.
+    """
+    cmd = CommandLine.parse(argv)
+    if cmd.foreign:
+        return Preflight()
+    problem = command_line_problem(cmd, config_dir) or output_dir_problem(cmd)
+    if problem:
+        raise ConfigError(problem)
+    config = composed(cmd, config_dir)
+    if cmd.multirun or cmd.printing:
+        return Preflight()
+    run = validate(config, list(cmd.overrides))
+    if run.resumed is None:
+        return Preflight(run=run)
+    overrides = resume_overrides(cmd, run.resumed.run_dir)
+    return Preflight(overrides, run, claim_on_root(run.resumed.run_dir, resuming=True))
+
+
+def resume_overrides(cmd: CommandLine, run_dir: Path) -> list[str]:
+    """Hydra's output directory for a resume: the run's own (its ``train.log`` appended), with this command's
+    Hydra files in ``.hydra/resume-<time>`` so the run's ``.hydra`` stays as it was started.
+
+    Raises:
+        ConfigError: ``hydra.run.dir`` names another directory.
+    """
+    from datetime import datetime
+
+    given = cmd.values().get("hydra.run.dir")
+    if given is not None and Path(str(given)).resolve() != run_dir:
+        raise ConfigError(
+            f"resume: the run continues in its own directory {run_dir}, not in hydra.run.dir={given}; "
+            "drop hydra.run.dir"
+        )
+    overrides = [f"hydra.run.dir={hydra_quoted(str(run_dir))}"]
+    if mpi.is_root():
+        overrides.append(f"hydra.output_subdir=.hydra/resume-{datetime.now():%Y-%m-%d_%H-%M-%S-%f}")
+    return overrides
+
+
+def hydra_quoted(value: str) -> str:
+    """``value`` as a quoted string of Hydra's override grammar (any characters, quotes escaped)."""
+    return "'" + value.replace("\\", "\\\\").replace("'", "\\'") + "'"
+
+
+def validate(config: dict[str, Any], overrides: list[str]) -> ValidatedRun:
     """Every check of a composed config before anything starts (no env, no MLflow run, nothing written
-    but a probe file): settings, resume target, output directory, tracking store, video backend.
+    but a probe file): settings, resume target, its directory and MLflow run, tracking store, video backend.
+
+    A relative SQLite store is made absolute here, so the run records where its store is.
 
     Args:
         config: the composed config as a plain dict (interpolations resolved, no ``hydra`` node).
         overrides: the command line's overrides (a resumed run may change only some keys).
-        output_dir: where Hydra would put the run.
 
     Raises:
         ConfigError: one line naming the problem and the fix.
     """
     from ideas.config import load_spec
 
+    config = with_absolute_store(config)
     resumed = None
     if config.get("resume"):
         from ideas.resume import prepare
 
         config, resumed = prepare(config, overrides)
-        output_dir = Path(resumed.run_dir)
+        check_writable(resumed.run_dir)
     spec = load_spec(config)
-    check_writable(output_dir)
     check_tracking(spec.run.mlflow.tracking_uri, spec.run.mlflow.experiment)
+    if resumed is not None and resumed.continued_run_id is not None:
+        check_recorded_run(spec.run.mlflow.tracking_uri, resumed.continued_run_id)
     if spec.run.video:
         check_video()
-    return ValidatedRun(spec, config, output_dir, resumed)
+    return ValidatedRun(spec, config, resumed)
 
 
-def run_job(cfg: DictConfig) -> int:
-    """Validate ``cfg`` and train; returns the exit code (2 for bad input, before any env or MLflow run)."""
+def with_absolute_store(config: dict[str, Any]) -> dict[str, Any]:
+    """``config`` with a relative SQLite tracking URI made absolute against the working directory."""
+    mlflow = config.get("mlflow")
+    if not isinstance(mlflow, dict) or not isinstance(mlflow.get("tracking_uri"), str):
+        return config
+    from ideas.settings import absolute_store
+
+    return config | {"mlflow": mlflow | {"tracking_uri": absolute_store(mlflow["tracking_uri"])}}
+
+
+def run_job(cfg: DictConfig, checked: Preflight | None = None) -> int:
+    """Validate ``cfg`` (unless ``checked`` holds it validated) and train; returns the exit code (2 for bad
+    input, before any env or MLflow run)."""
     from hydra.core.hydra_config import HydraConfig
 
-    hydra_dir = Path(HydraConfig.get().runtime.output_dir)
+    hydra = HydraConfig.get()
+    hydra_dir = Path(hydra.runtime.output_dir)
+    run, lock = (checked.run, checked.lock) if checked is not None else (None, None)
     try:
-        container = OmegaConf.to_container(cfg, resolve=True)
-        container.pop("hydra", None)
-        run = validate(container, list(HydraConfig.get().overrides.task), hydra_dir)
-        lock = claim_on_root(run.output_dir, resuming=run.resumed is not None)
+        if run is None:
+            container = OmegaConf.to_container(cfg, resolve=True)
+            container.pop("hydra", None)
+            run = validate(container, list(hydra.overrides.task))
+        output_dir = run.resumed.run_dir if run.resumed is not None else hydra_dir
+        if lock is None:
+            lock = claim_on_root(output_dir, resuming=run.resumed is not None)
     except (ConfigError, OmegaConfBaseException) as exc:
         message = first_line(exc)
         label = sweep_job_label()
@@ -80,7 +164,7 @@ def run_job(cfg: DictConfig) -> int:
     from ideas.runner import execute
 
     try:
-        return execute(run.spec, run.config, run.output_dir, run.resumed)
+        return execute(run.spec, run.config, output_dir, run.resumed)
     finally:
         if lock is not None:
             lock.close()
@@ -143,6 +227,16 @@ def check_tracking(uri: str, experiment: str) -> None:
         raise ConfigError(problem)
 
 
+def check_recorded_run(uri: str, run_id: str) -> None:
+    """Raise ConfigError if the MLflow run a resume continues is missing or deleted in ``uri`` (rank 0 checks)."""
+    from ideas.resume import recorded_run_problem
+
+    problem = recorded_run_problem(uri, run_id) if mpi.is_root() else None
+    problem = mpi.broadcast(problem)
+    if problem:
+        raise ConfigError(problem)
+
+
 def check_video() -> None:
     """Raise ConfigError if ``video=true`` cannot render (no headless OpenGL library)."""
     from ideas.rendering import gl_problem
@@ -166,67 +260,6 @@ def check_writable(directory: Path) -> None:
         ) from None
 
 
-def composition_error(argv: list[str], config_dir: Path) -> str | None:
-    """One line describing why Hydra cannot compose ``argv`` (unknown group option or key), else None.
-
-    Hydra's own report of these errors spans many lines; this check composes the same overrides first (for
-    a sweep, ``-m``, every swept key with its first value; each job's values are validated as it starts).
-    Command lines with other flags or a changed config search path are left to Hydra.
-    """
-    other_flags = [a for a in argv if a.startswith("-") and a not in ("-m", "--multirun")]
-    if other_flags or any(a.startswith(("hydra.searchpath", "hydra/")) for a in argv):
-        return None
-    from hydra import compose, initialize_config_dir
-    from hydra.errors import HydraException, MissingConfigException
-
-    try:
-        argv = [first_sweep_value(a) for a in argv if not a.startswith(("-", "hydra."))]
-    except HydraException as exc:
-        return f"{str(exc).splitlines()[0]} Bad override syntax; `--help` lists the keys."
-
-    try:
-        with initialize_config_dir(config_dir=str(config_dir.resolve()), version_base=None):
-            compose("config", overrides=argv)
-    except MissingConfigException as exc:
-        group, _, option = (exc.missing_cfg_file or "").partition("/")
-        return f"unknown {group} '{option}'; available: {', '.join(exc.options or [])} (pass {group}=<one of them>)"
-    except HydraException as exc:
-        first = str(exc).splitlines()[0]
-        key = re.search(r"override '([^']+)'", first)
-        if key and any(a.startswith("resume=") for a in argv):
-            from ideas.resume import CHANGEABLE
-
-            changeable = ", ".join(k for k in CHANGEABLE if k != "resume")
-            return (
-                f"resume: {key.group(1)} may not be given: a resumed run keeps its own algorithm and env settings "
-                f"(it may change only {changeable}); drop that override"
-            )
-        return f"{first} Unknown key or bad override syntax; `--help` lists the keys."
-    return None
-
-
-def first_sweep_value(override: str) -> str:
-    """``key=a,b`` (a sweep) -> ``key=a``; any other override unchanged."""
-    from hydra.core.override_parser.overrides_parser import OverridesParser
-
-    (parsed,) = OverridesParser.create().parse_overrides([override])
-    if not parsed.is_sweep_override():
-        return override
-    return f"{parsed.get_key_element()}={next(parsed.sweep_string_iterator())}"
-
-
-def output_dir_problem(argv: list[str]) -> str | None:
-    """One line if Hydra could not create its output directory (``hydra.run.dir`` or ``./outputs``), else None."""
-    from ideas.writable import unwritable_ancestor
-
-    target = next((Path(a.split("=", 1)[1]) for a in argv if a.startswith("hydra.run.dir=")), Path("outputs"))
-    blocker = unwritable_ancestor(target)
-    if blocker is None:
-        return None
-    fix = "choose one with hydra.run.dir=<dir>"
-    return f"output directory {target} cannot be created ({blocker} is not writable); {fix}"
-
-
 def help_text(argv: list[str], config_dir: Path) -> str:
     """``--help``: the config groups and every key of the configuration ``argv`` selects, with its value,
     its type and range and its help, as the settings, the plugin and the env declare them."""
@@ -240,13 +273,13 @@ def help_text(argv: list[str], config_dir: Path) -> str:
 
     def rows(instance: object, prefix: str) -> list[str]:
         lines, hints = [], declared_types(type(instance))
-        for field in dataclasses.fields(instance):
-            value, key = getattr(instance, field.name), dotted(prefix, field.name)
+        for declared in dataclasses.fields(instance):
+            value, key = getattr(instance, declared.name), dotted(prefix, declared.name)
             if dataclasses.is_dataclass(value):
                 lines += rows(value, key)
             else:
-                shown = yaml_text(value)
-                lines.append(f"  {key}={shown}  ({allowed_text(field, hints[field.name])}) {field.metadata['help']}")
+                allowed = allowed_text(declared, hints[declared.name])
+                lines.append(f"  {key}={yaml_text(value)}  ({allowed}) {declared.metadata['help']}")
         return lines
 
     groups = {g: sorted(p.stem for p in (config_dir / g).glob("*.yaml")) for g in ("algorithm", "env")}
@@ -262,6 +295,9 @@ def help_text(argv: list[str], config_dir: Path) -> str:
             *rows(spec.run, ""),
             *rows(spec.algorithm_hp, "algorithm"),
             *rows(spec.env_params, "env"),
+            *rows(spec.hierarchy, "hierarchy"),
+            "  +hierarchy.algorithm.level<i>.<key>=<value>  one level's algorithm key (level0: the bottom); "
+            "algorithm.* applies to every level otherwise",
             "",
             "Hydra: --cfg job prints the composed config, -m key=a,b sweeps, --hydra-help shows Hydra's own flags.",
         ]

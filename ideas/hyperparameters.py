@@ -67,8 +67,9 @@ def allowed_text(field: dataclasses.Field, tp: Any) -> str:
     low, high = meta.get("low"), meta.get("high")
     if low is None and high is None:
         return kind
-    left = "(" if meta.get("low_open") else "["
-    right = ")" if meta.get("high_open") else "]"
+    # An unbounded side is open: the checks refuse inf and nan (:func:`_in_range`), so the text says so too.
+    left = "(" if meta.get("low_open") or low is None else "["
+    right = ")" if meta.get("high_open") or high is None else "]"
     lo = "-inf" if low is None else _bound(low)
     hi = "inf" if high is None else _bound(high)
     return f"{kind} in {left}{lo}, {hi}{right}"

@@ -4,7 +4,9 @@ Two runs must never share a directory (they would overwrite each other's checkpo
 ``resume=<run id>`` would continue the wrong one). Every run holds an ``flock`` on ``run.lock`` while it
 trains, so a second process is refused whatever the timing, and a new run is also refused a directory whose
 earlier run left a checkpoint (a directory whose run died before its first checkpoint may be reused). The
-operating system drops the lock when the process ends, even on SIGKILL.
+operating system drops the lock when the process ends, even on SIGKILL. A run directory removed while its run
+trains is noticed at the next checkpoint (:func:`check_present`), which stops the run instead of recreating the
+folder without its lock, log and Hydra files.
 """
 
 from __future__ import annotations
@@ -18,6 +20,23 @@ from ideas.checkpoint import FILENAME
 from ideas.hyperparameters import ConfigError
 
 LOCK = "run.lock"
+
+
+class RunDirectoryGone(RuntimeError):
+    """The run directory (or its lock) disappeared while the run was training."""
+
+
+def check_present(directory: Path) -> None:
+    """Raise :class:`RunDirectoryGone` unless ``directory`` still holds the run's ``run.lock``.
+
+    Raises:
+        RunDirectoryGone: the directory was removed (or emptied) while the run trained.
+    """
+    if not (directory / LOCK).is_file():
+        raise RunDirectoryGone(
+            f"the run directory {directory} was removed while the run was training ({LOCK} is gone); "
+            "the run stopped without writing there, its MLflow run is marked FAILED"
+        )
 
 
 def claim(directory: Path, resuming: bool) -> IO[str]:

@@ -30,7 +30,9 @@ from ideas.learning_curve import plot_success
 from ideas.loop import LoopObserver, LoopState
 from ideas.progress import Progress
 from ideas.rendering import record_episode
-from ideas.tracking import MlflowTracker, NullTracker, Tracker, mark_run_failed
+from ideas.resume import Resumption
+from ideas.run_directory import RunDirectoryGone, check_present
+from ideas.tracking import MlflowTracker, NullTracker, Tracker, mark_run_failed, param_text
 
 log = logging.getLogger("ideas")
 
@@ -55,17 +57,28 @@ def trained_agent(run_dir: Path) -> tuple[Framework, TrainingCheckpoint]:
 class RunObserver(LoopObserver):
     """What a tracked run does at the loop's events: after every epoch the checkpoint, then the epoch's
     metrics in MLflow, then the progress bar (so a logged epoch is always in the checkpoint); the checkpoint
-    again when a stop is requested. Only rank 0 writes checkpoints."""
+    again when a stop is requested. Only rank 0 writes checkpoints, and only into a run directory that is
+    still there."""
 
-    def __init__(self, tracker: Tracker, progress: Progress, checkpoint: Callable[[], TrainingCheckpoint], path: Path):
+    def __init__(
+        self,
+        tracker: Tracker,
+        progress: Progress,
+        checkpoint: Callable[[LoopState], TrainingCheckpoint],
+        path: Path,
+        resumed_as: str | None = None,
+    ):
         self.tracker = tracker
         self.progress = progress
         self.checkpoint = checkpoint
         self.path = path
+        self.resumed_as = resumed_as
 
     def started(self, loop: LoopState) -> None:
-        """Show where a resumed run continues."""
-        self.progress.resume_at(loop.epoch, loop.env_steps)
+        """A resumed run: log the epochs its MLflow run lacks, and show and say where it continues."""
+        if self.resumed_as is not None:
+            log_missing_epochs(self.tracker, loop.history)
+            self.progress.resume_at(loop.epoch, loop.env_steps, self.resumed_as)
 
     def episode_done(self, loop: LoopState, env_steps: int) -> None:
         """Advance the bar."""
@@ -73,103 +86,177 @@ class RunObserver(LoopObserver):
 
     def epoch_done(self, loop: LoopState, metrics: dict[str, float]) -> None:
         """Checkpoint, log, show."""
-        self.save()
+        self.save(loop)
         self.tracker.log_metrics(metrics, step=loop.env_steps)
         self.progress.epoch_done(loop.epoch, loop.env_steps, metrics["test/success_rate"], metrics["time/steps_per_s"])
 
     def stopping(self, loop: LoopState) -> None:
         """Checkpoint before the run stops."""
-        self.save()
+        self.save(loop)
 
-    def save(self) -> None:
-        """Write the checkpoint (rank 0)."""
+    def save(self, loop: LoopState) -> None:
+        """Write the checkpoint (rank 0), unless the run directory was removed under the run.
+
+        Raises:
+            RunDirectoryGone: the run directory or its lock is gone.
+        """
         if mpi.is_root():
-            self.checkpoint().save(self.path)
+            check_present(self.path.parent)
+            self.checkpoint(loop).save(self.path)
 
 
-def execute(spec: RunSpec, config: dict[str, Any], output_dir: Path, resumed: TrainingCheckpoint | None = None) -> int:
+def execute(spec: RunSpec, config: dict[str, Any], output_dir: Path, resumed: Resumption | None = None) -> int:
     """Train ``spec`` to the end; returns the process exit code.
 
     Rank 0 owns the MLflow run and writes ``checkpoint.pt`` into ``output_dir`` after every epoch and on
-    Ctrl-C / SIGTERM; ``resumed`` (a loaded checkpoint) continues its run. If any rank raises under MPI, the
+    Ctrl-C / SIGTERM; ``resumed`` (a validated resume) continues its run. If any rank raises under MPI, the
     run is marked FAILED and the whole job is aborted so no worker waits forever in a collective.
     """
     agent = build_agent(spec)
-    if resumed is not None:
-        try:
-            agent.load_training_state(resumed.training, worker_state=mpi.is_root())
-        except (RuntimeError, KeyError, ValueError) as exc:
-            reason = first_line(exc, 200)
-            if mpi.is_root():
-                print(
-                    f"error: resume: the checkpoint in {output_dir} does not fit this plugin's networks ({reason}); "
-                    "it was written by another version of the code",
-                    file=sys.stderr,
-                )
-            return EXIT_BAD_INPUT
-    tracker: Tracker = NullTracker()
-    run_id = None
-    status = "FAILED"
-    checkpoint_path = output_dir / FILENAME
+    if resumed is not None and not restored(agent, resumed.checkpoint, output_dir):
+        return EXIT_BAD_INPUT
+    return TrainingRun(spec, config, output_dir, agent, resumed).run()
+
+
+def restored(agent: Framework, checkpoint: TrainingCheckpoint, output_dir: Path) -> bool:
+    """Load ``checkpoint`` into ``agent``; False (after one line on rank 0) if it does not fit its networks."""
     try:
+        agent.load_training_state(checkpoint.training, worker_state=mpi.is_root())
+    except (RuntimeError, KeyError, ValueError) as exc:
         if mpi.is_root():
-            tracker = MlflowTracker(
-                spec.run.mlflow.tracking_uri,
-                spec.run.mlflow.experiment,
-                spec.params(agent.world_size),
-                run_tags() | {"ideas.run_dir": str(output_dir.resolve())},
-                resume_run_id=resumed.mlflow_run_id if resumed else None,
+            print(
+                f"error: resume: the checkpoint in {output_dir} does not fit this plugin's networks "
+                f"({first_line(exc, 200)}); it was written by another version of the code",
+                file=sys.stderr,
             )
-            if resumed is not None:
-                log_missing_epochs(tracker, agent.loop.history)
-        run_id = mpi.broadcast(tracker.run_id)
+        return False
+    return True
 
-        def checkpoint() -> TrainingCheckpoint:
-            training = agent.training_state(include_buffer=spec.run.checkpoint.buffer)
-            return TrainingCheckpoint(training, config, run_id, str(output_dir.resolve()), agent.world_size)
 
-        total = spec.run.n_epochs * spec.run.epoch_steps * agent.world_size
-        progress = Progress(total, spec.run.n_epochs, enabled=mpi.is_root())
-        with stop_on_signals(agent):
+class TrainingRun:
+    """One training job on this rank: its agent, its MLflow run (rank 0), its checkpoints and artifacts.
+
+    :meth:`run` closes the MLflow run on every exit path: FINISHED, FAILED on an exception, KILLED on Ctrl-C.
+    """
+
+    def __init__(
+        self, spec: RunSpec, config: dict[str, Any], output_dir: Path, agent: Framework, resumed: Resumption | None
+    ) -> None:
+        self.spec = spec
+        self.config = config
+        self.output_dir = output_dir.resolve()
+        self.agent = agent
+        self.resumed = resumed
+        self.tracker: Tracker = NullTracker()
+        self.run_id: str | None = None
+        self.checkpoint_path = self.output_dir / FILENAME
+
+    def run(self) -> int:
+        """Track, train, write the artifacts; returns the exit code."""
+        status = "FAILED"
+        try:
+            self.open_tracking()
+            self.finish(self.train())
+            status = "FINISHED"
+            return 0
+        except KeyboardInterrupt:
+            status = "KILLED"
+            if mpi.is_root():
+                print(interrupted_message(self.checkpoint_path, self.output_dir), file=sys.stderr)
+            return EXIT_INTERRUPTED
+        except (CheckpointWriteError, RunDirectoryGone, TrainingDiverged) as exc:
+            return self.stopped(exc)
+        except Exception as exc:
+            self.crashed(exc)
+            raise
+        finally:
+            self.tracker.end(status)
+
+    def open_tracking(self) -> None:
+        """Rank 0 starts the MLflow run (or reopens the resumed one); every rank learns its id."""
+        if mpi.is_root():
+            mlflow = self.spec.run.mlflow
+            continued = self.resumed.continued_run_id if self.resumed else None
+            params = self.spec.params(self.agent.world_size)
+            self.tracker = MlflowTracker(mlflow.tracking_uri, mlflow.experiment, params, self.tags(), continued)
+            if self.resumed is not None:
+                self.record_resume(self.resumed)
+        self.run_id = mpi.broadcast(self.tracker.run_id)
+
+    def tags(self) -> dict[str, str]:
+        """A new MLflow run's tags: the code, the command, the run directory, the run a copy continues."""
+        tags = run_tags() | {"ideas.run_dir": str(self.output_dir)}
+        if self.resumed is not None and self.resumed.copied_from:
+            tags["ideas.resumed_from"] = self.resumed.copied_from
+        return tags
+
+    def record_resume(self, resumed: Resumption) -> None:
+        """Where the resumed run is now (a moved directory moves its tag) and the settings the resume changed
+        (MLflow params cannot change: ``ideas.resumed.<key>`` tags hold the new values)."""
+        self.tracker.set_tag("ideas.run_dir", str(self.output_dir))
+        for key, value in resumed.changes.items():
+            self.tracker.set_tag(f"ideas.resumed.{key}", param_text(value))
+
+    def checkpoint(self, loop: LoopState) -> TrainingCheckpoint:
+        """The run's checkpoint at ``loop``."""
+        training = self.agent.training_state(include_buffer=self.spec.run.checkpoint.buffer)
+        directory = str(self.output_dir)
+        return TrainingCheckpoint(training, self.config, self.run_id, directory, self.agent.world_size, loop.epoch)
+
+    def train(self) -> list[dict[str, float]]:
+        """The agent's training to the end of its budget, with the bar, the checkpoints and Ctrl-C handled."""
+        run = self.spec.run
+        progress = Progress(run.n_epochs * run.epoch_steps * self.agent.world_size, run.n_epochs, mpi.is_root())
+        resumed_as = None if self.resumed is None else self.resumed_label()
+        observer = RunObserver(self.tracker, progress, self.checkpoint, self.checkpoint_path, resumed_as)
+        with stop_on_signals(self.agent):
             try:
-                history = agent.learn(RunObserver(tracker, progress, checkpoint, checkpoint_path))
+                return self.agent.learn(observer)
             finally:
                 progress.close()
-        check_workers_in_sync(agent, tracker)
+
+    def resumed_label(self) -> str:
+        """The resumed run as its first line names it: the MLflow run, and the original a copy continues."""
+        copied = self.resumed.copied_from if self.resumed else None
+        return f"{self.run_id} (a copy of run {copied})" if copied else str(self.run_id)
+
+    def finish(self, history: list[dict[str, float]]) -> None:
+        """Check the workers agree, then (rank 0) write the artifacts and the summary."""
+        check_workers_in_sync(self.agent, self.tracker)
+        if not mpi.is_root():
+            return
+        check_present(self.output_dir)
+        config_yaml = yaml.safe_dump(self.config, sort_keys=False)
+        write_artifacts(self.agent, self.spec, history, config_yaml, self.output_dir, self.tracker)
+        mlflow = self.spec.run.mlflow
+        for line in summary(history, self.output_dir, self.run_id, mlflow.tracking_uri, mlflow.experiment):
+            print(line)
+            log.info(line)
+
+    def stopped(self, exc: CheckpointWriteError | RunDirectoryGone | TrainingDiverged) -> int:
+        """A run that cannot go on: one line (rank 0), the reason as a tag, its exit code."""
+        if isinstance(exc, TrainingDiverged):
+            message, code = f"{exc}; the last good checkpoint is {self.checkpoint_path}", EXIT_DIVERGED
+        elif isinstance(exc, RunDirectoryGone):
+            message, code = str(exc), EXIT_WRITE_FAILED
+        else:
+            message = f"{exc.strerror}; free space or fix the folder, then resume={self.output_dir}"
+            code = EXIT_WRITE_FAILED
         if mpi.is_root():
-            write_artifacts(agent, spec, history, yaml.safe_dump(config, sort_keys=False), output_dir, tracker)
-            mlflow_settings = spec.run.mlflow
-            for line in summary(history, output_dir, run_id, mlflow_settings.tracking_uri, mlflow_settings.experiment):
-                print(line)
-                log.info(line)
-        status = "FINISHED"
-        return 0
-    except KeyboardInterrupt:
-        status = "KILLED"
+            print(f"error: {message}", file=sys.stderr)
+        self.tracker.set_tag("ideas.failure", f"rank {mpi.rank()}: {failure_reason(exc)}")
+        return code
+
+    def crashed(self, exc: Exception) -> None:
+        """Record an unexpected exception on the run (from any rank); under MPI abort the whole job."""
+        reason = f"rank {mpi.rank()}: {failure_reason(exc)}"
         if mpi.is_root():
-            print(interrupted_message(checkpoint_path, output_dir), file=sys.stderr)
-        return EXIT_INTERRUPTED
-    except CheckpointWriteError as exc:
-        if mpi.is_root():
-            print(f"error: {exc.strerror}; free space or fix the folder, then resume={output_dir}", file=sys.stderr)
-        tracker.set_tag("ideas.failure", f"rank {mpi.rank()}: {failure_reason(exc)}")
-        return EXIT_WRITE_FAILED
-    except TrainingDiverged as exc:
-        if mpi.is_root():
-            print(f"error: {exc}; the last good checkpoint is {checkpoint_path}", file=sys.stderr)
-        return EXIT_DIVERGED
-    except Exception as exc:
-        reason = failure_reason(exc)
-        if mpi.is_root():
-            tracker.set_tag("ideas.failure", f"rank {mpi.rank()}: {reason}")
-        elif run_id is not None:
-            mark_run_failed(spec.run.mlflow.tracking_uri, run_id, f"rank {mpi.rank()}: {reason}")
-        if agent.world_size > 1:
-            tracker.end("FAILED")
+            self.tracker.set_tag("ideas.failure", reason)
+        elif self.run_id is not None:
+            mark_run_failed(self.spec.run.mlflow.tracking_uri, self.run_id, reason)
+        if self.agent.world_size > 1:
+            self.tracker.end("FAILED")
             mpi.abort_on_error(exc)
-        raise
-    finally:
-        tracker.end(status)
 
 
 def summary(
@@ -177,9 +264,10 @@ def summary(
 ) -> list[str]:
     """The lines a finished run ends with: its result and where everything is."""
     success = history[-1]["test/success_rate"] if history else float("nan")
+    plural = "" if len(history) == 1 else "s"
     look = f"mlflow ui --backend-store-uri {uri}" if uri.startswith("sqlite:") else f"open {uri}"
     return [
-        f"finished: test success {success:.3f} at the last evaluation ({len(history)} epochs)",
+        f"finished: test success {success:.3f} at the last evaluation ({len(history)} epoch{plural})",
         f"  run directory: {output_dir.resolve()} (checkpoint.pt, policy.pt, config.yaml, train.log, curve)",
         f"  MLflow run:    {run_id} in experiment '{experiment}' of {uri}",
         f"  look at it:    {look}",
@@ -263,7 +351,7 @@ def write_artifacts(
 def record_video(agent: Framework, spec: RunSpec, path: Path) -> Path:
     """One deterministic test episode of the trained policy as a GIF."""
     env = make_env(spec.env_name, spec.env_params, render_mode="rgb_array")
-    return record_episode(env, agent.test_action, path, agent.test_seed)
+    return record_episode(env, agent.test_policy(), path, agent.test_seed)
 
 
 def policy_checkpoint(agent: Framework, spec: RunSpec) -> dict[str, Any]:

@@ -3,11 +3,25 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from ideas.hyperparameters import ConfigError, dotted, hyper
 
 # Seeds are offset per worker and for evaluation; 32 bits leave room for both in every generator.
 MAX_SEED = 2**32 - 1
+MAX_EXPERIMENT_NAME = 500  # MLflow's limit on an experiment's name
+
+
+def absolute_store(uri: str, base: Path | None = None) -> str:
+    """``uri`` with a relative SQLite path made absolute against ``base`` (default: the working directory).
+
+    A run records the absolute form (params, config, checkpoint), so ``resume=`` from another folder finds
+    its store; every other URI is returned unchanged.
+    """
+    prefix = "sqlite:///"
+    if not uri.startswith(prefix) or uri.startswith(prefix + "/") or len(uri) == len(prefix):
+        return uri
+    return prefix + str((base or Path.cwd()) / uri.removeprefix(prefix))
 
 
 @dataclass(frozen=True)
@@ -20,9 +34,15 @@ class MlflowSettings:
     experiment: str = hyper("ideas", "MLflow experiment name")
 
     def check_together(self, prefix: str) -> None:
-        """An experiment needs a name."""
+        """An experiment needs a name that MLflow can store."""
+        key = dotted(prefix, "experiment")
         if not self.experiment.strip():
-            raise ConfigError(f"{dotted(prefix, 'experiment')} is empty; name the MLflow experiment, e.g. ideas")
+            raise ConfigError(f"{key} is empty; name the MLflow experiment, e.g. ideas")
+        if len(self.experiment) > MAX_EXPERIMENT_NAME:
+            raise ConfigError(
+                f"{key} is {len(self.experiment)} characters long, more than the {MAX_EXPERIMENT_NAME} MLflow "
+                "stores; choose a shorter name"
+            )
 
 
 @dataclass(frozen=True)
@@ -62,7 +82,12 @@ class RunSettings:
     early_stop: EarlyStopSettings = field(default_factory=EarlyStopSettings)
 
     def check_together(self, prefix: str) -> None:
-        """A CUDA device must exist."""
+        """A resume target must be named; a CUDA device must exist."""
+        if self.resume is not None and not self.resume.strip():
+            raise ConfigError(
+                f"{dotted(prefix, 'resume')}= is empty (an unset shell variable?); pass the run directory or the "
+                "MLflow run id to continue, or leave resume out to start a new run"
+            )
         if self.device == "cuda":
             import torch
 

@@ -2,52 +2,84 @@
 
 ``algorithm=sac env=FetchReach [key=value ...]``; ``--help`` lists the config groups and keys;
 ``mpirun -np N python -m ideas.train ...`` runs N workers.
+
+The command line is checked before Hydra starts (:func:`ideas.cli.preflight`): a mistake is refused in one
+line and leaves nothing behind, without importing torch, MLflow or gymnasium when the command line itself is
+wrong. A sweep (``-m``) ends with a summary of its jobs.
 """
 
+from __future__ import annotations
+
 import sys
+from dataclasses import dataclass, field
 
-import hydra
-from omegaconf import DictConfig
-
-from ideas.cli import composition_error, help_text, mpi_overrides, output_dir_problem, run_job, sweep_job_label
+from ideas import mpi
+from ideas.cli import Preflight, help_text, mpi_overrides, preflight, run_job, sweep_job_label
 from ideas.config import CONFIG_DIR
 from ideas.exit_codes import EXIT_BAD_INPUT
 from ideas.hyperparameters import ConfigError
 
-# Jobs of a sweep (-m) that failed: a sweep goes on past them and ends non-zero, saying which.
-failed_jobs: list[str] = []
 
+@dataclass
+class Sweep:
+    """The jobs of a sweep (``-m``) so far: a sweep goes on past a failed job and ends non-zero, saying which."""
 
-@hydra.main(version_base=None, config_path=str(CONFIG_DIR), config_name="config")
-def hydra_task(cfg: DictConfig) -> None:
-    """Hydra task: validate, train, exit non-zero on failure (in a sweep: record it and go on)."""
-    code = run_job(cfg)
-    if not code:
-        return
-    label = sweep_job_label()
-    if label is None:
-        sys.exit(code)
-    failed_jobs.append(f"{label} (exit {code})")
+    jobs: int = 0
+    failed: list[str] = field(default_factory=list)
+    folder: str | None = None
+
+    def summary(self) -> str:
+        """One line: how many jobs ran, how many failed, where their run directories are."""
+        failed = f", {len(self.failed)} failed" if self.failed else ""
+        jobs = f"{self.jobs} job{'' if self.jobs == 1 else 's'}"
+        return f"sweep: {jobs}, {self.jobs - len(self.failed)} finished{failed}; run directories under {self.folder}"
 
 
 def main() -> None:
     """Check the command line in one line first (Hydra's own reports span many), then hand it to Hydra."""
-    problem = composition_error(sys.argv[1:], CONFIG_DIR) or output_dir_problem(sys.argv[1:])
-    if problem:
-        print(f"error: {problem}", file=sys.stderr)
-        sys.exit(EXIT_BAD_INPUT)
-    if "--help" in sys.argv[1:] or "-h" in sys.argv[1:]:
-        try:
-            print(help_text(sys.argv[1:], CONFIG_DIR))
-        except ConfigError as exc:
+    argv = sys.argv[1:]
+    try:
+        if "--help" in argv or "-h" in argv:
+            print(help_text(argv, CONFIG_DIR))
+            return
+        checked = preflight(argv, CONFIG_DIR)
+    except ConfigError as exc:
+        if mpi.is_root():
             print(f"error: {exc}", file=sys.stderr)
-            sys.exit(EXIT_BAD_INPUT)
-        return
+        sys.exit(EXIT_BAD_INPUT)
+    sys.argv += checked.overrides
     sys.argv += mpi_overrides(sys.argv[1:])
-    hydra_task()
-    if failed_jobs:
-        print(f"error: {len(failed_jobs)} sweep job(s) failed: {'; '.join(failed_jobs)}", file=sys.stderr)
+    sweep = Sweep()
+    run_hydra(checked, sweep)
+    if sweep.jobs and mpi.is_root():
+        print(sweep.summary())
+    if sweep.failed:
+        print(f"error: {len(sweep.failed)} sweep job(s) failed: {'; '.join(sweep.failed)}", file=sys.stderr)
         sys.exit(1)
+
+
+def run_hydra(checked: Preflight, sweep: Sweep) -> None:
+    """Run the Hydra app: one job (validated by ``checked``), or a sweep's jobs, each validated as it starts."""
+    import hydra
+    from omegaconf import DictConfig
+
+    @hydra.main(version_base=None, config_path=str(CONFIG_DIR), config_name="config")
+    def hydra_task(cfg: DictConfig) -> None:
+        """Train; exit non-zero on failure (in a sweep: record it and go on)."""
+        label = sweep_job_label()
+        code = run_job(cfg, checked if label is None else None)
+        if label is None:
+            if code:
+                sys.exit(code)
+            return
+        from hydra.core.hydra_config import HydraConfig
+
+        sweep.jobs += 1
+        sweep.folder = HydraConfig.get().sweep.dir
+        if code:
+            sweep.failed.append(f"{label} (exit {code})")
+
+    hydra_task()
 
 
 if __name__ == "__main__":

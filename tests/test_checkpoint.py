@@ -11,7 +11,7 @@ import pytest
 import torch
 from mlflow.tracking import MlflowClient
 
-from ideas.checkpoint import CheckpointWriteError, TrainingCheckpoint
+from ideas.checkpoint import CheckpointWriteError, TrainingCheckpoint, unchecked
 from ideas.hyperparameters import ConfigError
 from ideas.runner import interrupted_message, trained_agent
 from tests.conftest import ROOT, TRAIN, experiment_id, run_train, tracking_uri
@@ -38,8 +38,8 @@ def only_run(tmp_path):
 
 
 def at_epoch(epoch, **training):
-    """A checkpoint whose training state holds ``epoch`` (and ``training``)."""
-    return TrainingCheckpoint({"epoch": epoch, **training}, {"seed": 1}, None, "/runs/x", 1)
+    """A checkpoint at ``epoch`` whose training state holds it (and ``training``)."""
+    return TrainingCheckpoint({"epoch": epoch, **training}, {"seed": 1}, None, "/runs/x", 1, epoch)
 
 
 def test_checkpoint_round_trip_and_bad_files(tmp_path):
@@ -48,6 +48,7 @@ def test_checkpoint_round_trip_and_bad_files(tmp_path):
     state = TrainingCheckpoint.load(path)
     assert state.training["n"] == 2**70 and torch.equal(state.training["w"], torch.ones(3))
     assert (state.config, state.mlflow_run_id, state.run_dir, state.world_size) == ({"seed": 1}, None, "/runs/x", 1)
+    assert state.epoch == 1 and not unchecked(path)
     truncated = tmp_path / "truncated.pt"
     truncated.write_bytes(path.read_bytes()[:100])
     foreign = tmp_path / "foreign.pt"
@@ -60,7 +61,7 @@ def test_checkpoint_round_trip_and_bad_files(tmp_path):
     for bad, words in (
         (truncated, "not a readable checkpoint"),
         (foreign, "not an ideas training checkpoint"),
-        (partial, "lacks config, mlflow_run_id, run_dir, world_size"),
+        (partial, "lacks config, mlflow_run_id, run_dir, world_size, epoch"),
         (pickled_code, "not a readable checkpoint"),
         (tmp_path / "missing.pt", "no checkpoint"),
     ):
@@ -69,6 +70,31 @@ def test_checkpoint_round_trip_and_bad_files(tmp_path):
         assert words in str(info.value) and "\n" not in str(info.value)
     assert not marker.exists()  # the payload never ran
     assert not list(tmp_path.glob("*.tmp"))
+
+
+def test_a_checkpoint_changed_after_it_was_written_is_refused_in_one_line(tmp_path):
+    path = tmp_path / "checkpoint.pt"
+    at_epoch(3, w=torch.arange(2000.0)).save(path)
+    data = bytearray(path.read_bytes())
+    middle = len(data) // 2
+    data[middle : middle + 400] = bytes(b ^ 0xFF for b in data[middle : middle + 400])  # 400 bytes flipped
+    path.write_bytes(bytes(data))
+    with pytest.raises(ConfigError) as info:
+        TrainingCheckpoint.load(path)
+    message = str(info.value)
+    assert "does not match the sha256 digest written with it" in message and "\n" not in message
+
+
+def test_a_checkpoint_written_before_digests_is_read_unchecked(tmp_path):
+    """Format 1 (a bare archive, the epoch only in the loop's state) is still accepted, and recognised."""
+    path = tmp_path / "checkpoint.pt"
+    training = {"loop": {"epoch": 2, "env_steps": 100}, "w": torch.ones(2)}
+    config = {"seed": 1}
+    legacy = {"format": "ideas-checkpoint-1", "training": training, "config": config, "mlflow_run_id": "r"}
+    torch.save(legacy | {"run_dir": "/runs/x", "world_size": 1}, path)
+    state = TrainingCheckpoint.load(path)
+    assert unchecked(path) and state.epoch == 2 and state.mlflow_run_id == "r"
+    assert torch.equal(state.training["w"], torch.ones(2))
 
 
 def test_a_crash_while_writing_keeps_the_previous_checkpoint(tmp_path, monkeypatch):
@@ -184,6 +210,18 @@ def test_a_full_disk_is_reported_as_such_and_keeps_the_previous_checkpoint(tmp_p
     assert not list(tmp_path.glob("*.tmp"))
 
 
+def reshape_first_weight(node) -> bool:
+    """Give the first weight matrix of a training state (whatever its layout) a shape no network has."""
+    items = node.items() if isinstance(node, dict) else enumerate(node) if isinstance(node, list) else ()
+    for key, value in items:
+        if isinstance(value, torch.Tensor) and value.dim() == 2 and str(key).endswith("weight"):
+            node[key] = torch.zeros(3, 3)
+            return True
+        if reshape_first_weight(value):
+            return True
+    return False
+
+
 def rewrite_checkpoint(directory, change):
     state = TrainingCheckpoint.load(directory / "checkpoint.pt")
     TrainingCheckpoint(**change(vars(state).copy())).save(directory / "checkpoint.pt")
@@ -207,7 +245,7 @@ def test_resume_refuses_what_cannot_continue_the_run_in_one_line(tmp_path):
     assert result.returncode == 2 and "the run trained with 2 MPI worker(s), this job has 1" in result.stderr
 
     def wrong_shapes(state):
-        state["training"]["parts"]["actor"]["head.weight"] = torch.zeros(3, 3)
+        reshape_first_weight(state["training"])
         return state | {"world_size": 1}
 
     rewrite_checkpoint(out, wrong_shapes)
@@ -228,7 +266,7 @@ def test_trained_agent_comes_back_from_a_run_directory_in_its_trained_state(tmp_
     assert run_train(tmp_path, *RUN).returncode == 0
     agent, state = trained_agent(tmp_path / "out")
     assert agent.loop.env_steps == state.training["loop"]["env_steps"] > 0
-    for name, part in agent.stateful_parts().items():
+    for name, part in agent.declared_parts().items():
         for key, value in part.state_dict().items():
             if isinstance(value, torch.Tensor):
-                assert torch.equal(value, state.training["parts"][name][key]), (name, key)
+                assert torch.equal(value, state.training["levels"][0]["parts"][name][key]), (name, key)

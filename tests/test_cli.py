@@ -7,14 +7,12 @@ from pathlib import Path
 
 import pytest
 import torch
-from hydra import compose, initialize_config_dir
 from mlflow.tracking import MlflowClient
-from omegaconf import OmegaConf
-from omegaconf.errors import OmegaConfBaseException
 
-from ideas.cli import composition_error, output_dir_problem, validate
+from ideas.cli import preflight
 from ideas.config import CONFIG_DIR
 from ideas.hyperparameters import ConfigError
+from ideas.runner import summary
 from tests.conftest import TINY, TRAIN, experiment_id, run_train, tracking_uri
 
 BAD_INPUT = [
@@ -47,7 +45,7 @@ BAD_INPUT = [
     ),
     (
         "algorithm=variance_sac algorithm.n_critics=1",
-        "error: algorithm.n_critics=1 is out of range: expected an integer in [2, inf]",
+        "error: algorithm.n_critics=1 is out of range: expected an integer in [2, inf)",
     ),
     ("algorithm.tau=0", "error: algorithm.tau=0.0 is out of range: expected a float in (0, 1]"),
     ("seed=-1", "error: seed=-1 is out of range"),
@@ -71,6 +69,21 @@ BAD_INPUT = [
     ("hydra.run.dir=/proc/ideas-out", "error: output directory /proc/ideas-out cannot be created"),
     *([] if torch.cuda.is_available() else [("device=cuda", "error: device=cuda, but this torch")]),
     ("hydra.run.dir={tmp}/blocker/out", "error: output directory {tmp}/blocker/out cannot be created"),
+    ("-m seed=1,2 hydra.sweep.dir={tmp}/blocker/sw", "error: output directory {tmp}/blocker/sw cannot be created"),
+    ("algorithm.norm_clip=inf", "error: algorithm.norm_clip=inf is out of range: expected a float in (0, inf)"),
+    ("algorithm=null", "error: algorithm=null leaves the run without an algorithm; choose one of sac, variance_sac"),
+    ("algorithm=[sac,variance_sac]", "error: algorithm=[sac,variance_sac] selects several options at once"),
+    ("--cfg job algorithm=nope", "error: unknown algorithm 'nope'; available: sac, variance_sac"),
+    ("mlflow.experiment=" + "e" * 501, "error: mlflow.experiment is 501 characters long, more than the 500"),
+    ("hydra.run.dir={tmp}/ünï", "error: bad override syntax in 'hydra.run.dir={tmp}/ünï'"),
+    ("hydra.run.dir=" + "d" * 300, "error: hydra.run.dir=ddd"),
+    ("hydra.run.dir=", "error: hydra.run.dir= is empty: it would write into the working directory"),
+    ("-m seed=1,2 hydra.sweep.dir=", "error: hydra.sweep.dir= is empty"),
+    ("resume=", "error: resume= is empty (an unset shell variable?)"),
+    ("-m resume={tmp}/a,{tmp}/b", "error: resume= continues one run and cannot be part of a sweep"),
+    ("hydra.job.chdir=true", "error: hydra.job.chdir=true is not supported"),
+    ("algorithm.lam=0.1", "error: algorithm.lam is a key of algorithm=variance_sac, not of the algorithm chosen"),
+    ("env.n_blocks=2", "error: env.n_blocks is a key of env=BlockStack, not of the env chosen; add env=BlockStack"),
 ]
 
 
@@ -79,17 +92,12 @@ def rejection(tmp_path, *overrides):
     given = {a.split("=", 1)[0] for a in overrides}
     defaults = [f"mlflow.tracking_uri={tracking_uri(tmp_path)}", f"hydra.run.dir={tmp_path / 'out'}"]
     argv = [*(d for d in defaults if d.split("=", 1)[0] not in given), *overrides]
-    problem = composition_error(argv, CONFIG_DIR) or output_dir_problem(argv)
-    if problem:
-        return f"error: {problem}"
-    run_dir = Path(next(a.split("=", 1)[1] for a in argv if a.startswith("hydra.run.dir=")))
     try:
-        with initialize_config_dir(config_dir=str(CONFIG_DIR), version_base=None):
-            composed = compose("config", overrides=[a for a in argv if not a.startswith("hydra.")])
-        config = OmegaConf.to_container(composed, resolve=True)
-        validate(config, argv, run_dir)
-    except (ConfigError, OmegaConfBaseException) as exc:
-        return f"error: {str(exc).splitlines()[0]}"
+        checked = preflight(argv, CONFIG_DIR)
+    except ConfigError as exc:
+        return f"error: {exc}"
+    if checked.lock is not None:
+        checked.lock.close()
     return None
 
 
@@ -210,3 +218,46 @@ def test_a_sweep_goes_past_a_rejected_job_and_names_it(tmp_path):
     assert errors[-1].startswith("error: 1 sweep job(s) failed: job #0 (")
     (run,) = MlflowClient(tracking_uri(tmp_path)).search_runs(experiment_ids=[experiment_id(tmp_path)])
     assert run.info.status == "FINISHED" and run.data.params["algorithm.gamma"] == "0.9"  # job #1 ran
+    summary = f"sweep: 2 jobs, 1 finished, 1 failed; run directories under {tmp_path / 'sweep'}"
+    assert summary in result.stdout.splitlines(), result.stdout[-2000:]
+    assert "at the last evaluation (1 epoch)" in result.stdout
+
+
+def test_the_summary_counts_epochs_in_words():
+    assert summary([{"test/success_rate": 1.0}], Path("/r"), "id", "sqlite:////s.db", "e")[0].endswith("(1 epoch)")
+    two = summary([{"test/success_rate": 0.5}] * 2, Path("/r"), "id", "http://h", "e")
+    assert two[0].endswith("(2 epochs)") and two[3] == "  look at it:    open http://h"
+
+
+def test_a_sweep_in_a_folder_that_cannot_be_written_is_one_line(tmp_path, monkeypatch):
+    monkeypatch.chdir("/proc")  # a read-only working directory, even for root
+    expected = "output directory multirun cannot be created (/proc is not writable); choose one with hydra.sweep.dir="
+    with pytest.raises(ConfigError) as info:
+        preflight(["-m", "seed=1,2", f"mlflow.tracking_uri={tracking_uri(tmp_path)}"], CONFIG_DIR)
+    assert str(info.value).startswith(expected)
+
+
+def test_a_folder_name_too_long_for_the_file_system_is_one_line(tmp_path):
+    message = rejection(tmp_path, f"hydra.run.dir={tmp_path / ('d' * 300)}")
+    assert message is not None and "is 300 bytes long, more than the 255 this file system allows" in message
+
+
+def test_a_mistake_on_the_command_line_is_refused_without_importing_torch_mlflow_or_gymnasium(tmp_path):
+    """Refused in a moment: the run's own keys, the groups and the syntax are checked before the heavy imports."""
+    script = f"""
+import sys
+from ideas.cli import preflight
+from ideas.config import CONFIG_DIR
+from ideas.hyperparameters import ConfigError
+for argv in (["seed=abc"], ["n_epochs=0"], ["algorithm=nope"], ["nokey=1"], ["resume="], ["hydra.run.dir="]):
+    try:
+        preflight([*argv, "mlflow.tracking_uri=sqlite:///{tmp_path}/m.db"], CONFIG_DIR)
+    except ConfigError:
+        continue
+    raise SystemExit(f"accepted: {{argv}}")
+heavy = sorted(m for m in ("torch", "mlflow", "gymnasium") if m in sys.modules)
+raise SystemExit(f"imported {{heavy}}" if heavy else 0)
+"""
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert list(tmp_path.iterdir()) == []

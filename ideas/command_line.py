@@ -1,0 +1,254 @@
+"""The training command line before Hydra sees it: its flags, the syntax of its overrides, the folders it would
+write and the config it composes, every problem told in one line (Hydra's own reports span many lines, some
+are tracebacks, and some mistakes it accepts: a list of algorithms merges them, an empty run directory writes
+into the working directory).
+
+Nothing here imports torch, MLflow or gymnasium, so a mistake on the command line is refused in a moment.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ideas.hyperparameters import ConfigError
+from ideas.writable import unwritable_ancestor
+
+MULTIRUN = ("-m", "--multirun")
+VALUE_FLAGS = ("--cfg", "-c", "--package", "-p")  # Hydra's flags that take a value and keep conf/ as the config
+PLAIN_FLAGS = (*MULTIRUN, "--resolve", "-r", "--run")
+PRINTING_FLAGS = ("--cfg", "-c")  # Hydra prints the config and exits: no run to validate
+OUTPUT_DIRS = {"hydra.run.dir": "outputs", "hydra.sweep.dir": "multirun"}
+SYNTAX_FIX = "quote a value that holds spaces or non-ASCII characters: key='value'"
+
+
+@dataclass(frozen=True)
+class CommandLine:
+    """A training command line split into Hydra's flags and the overrides.
+
+    Attributes:
+        flags: the flags, e.g. ``["-m"]`` or ``["--cfg"]`` (their values dropped).
+        overrides: the ``key=value`` overrides, in order.
+        foreign: a flag that changes where the config comes from or what Hydra does (``--config-dir``,
+            ``--info``, ...): such a command line is left to Hydra.
+    """
+
+    flags: tuple[str, ...]
+    overrides: tuple[str, ...]
+    foreign: bool
+
+    @classmethod
+    def parse(cls, argv: list[str]) -> CommandLine:
+        """Split ``argv`` (without the program name)."""
+        flags, overrides, foreign = [], [], False
+        args = iter(argv)
+        for arg in args:
+            if not arg.startswith("-"):
+                overrides.append(arg)
+                continue
+            name = arg.split("=", 1)[0]
+            flags.append(name)
+            if name in VALUE_FLAGS and "=" not in arg:
+                next(args, None)
+            foreign = foreign or name not in VALUE_FLAGS + PLAIN_FLAGS
+        return cls(tuple(flags), tuple(overrides), foreign)
+
+    @property
+    def multirun(self) -> bool:
+        """``-m``: a sweep of jobs."""
+        return any(flag in MULTIRUN for flag in self.flags)
+
+    @property
+    def printing(self) -> bool:
+        """``--cfg``: Hydra prints the composed config instead of running."""
+        return any(flag in PRINTING_FLAGS for flag in self.flags)
+
+    def values(self) -> dict[str, Any]:
+        """Each overridden key's value as Hydra parses it (the last override of a key wins).
+
+        Raises:
+            ConfigError: an override Hydra's grammar cannot read.
+        """
+        return {key: value for key, value in map(parsed, self.overrides)}
+
+    def given(self, key: str) -> bool:
+        """Whether an override sets ``key``."""
+        return any(o.split("=", 1)[0].lstrip("+~") == key for o in self.overrides)
+
+
+def parsed(override: str) -> tuple[str, Any]:
+    """``key=value`` as Hydra reads it: the key and the value (a sweep's first value).
+
+    Raises:
+        ConfigError: Hydra's grammar cannot read the override (one line, with the fix).
+    """
+    element = _parse(override)
+    if element.is_sweep_override():
+        return element.get_key_element(), next(element.sweep_string_iterator())
+    return element.get_key_element(), element.value()
+
+
+def first_value(override: str) -> str:
+    """``key=a,b`` (a sweep) -> ``key=a``; any other override unchanged.
+
+    Raises:
+        ConfigError: Hydra's grammar cannot read the override.
+    """
+    element = _parse(override)
+    if not element.is_sweep_override():
+        return override
+    return f"{element.get_key_element()}={next(element.sweep_string_iterator())}"
+
+
+def _parse(override: str) -> Any:
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra.errors import HydraException
+
+    try:
+        (element,) = OverridesParser.create().parse_overrides([override])
+    except HydraException as exc:
+        reason = str(exc).splitlines()[0]
+        raise ConfigError(f"bad override syntax in '{override}' ({reason}); {SYNTAX_FIX}") from None
+    return element
+
+
+def command_line_problem(cmd: CommandLine, config_dir: Path) -> str | None:
+    """One line for a command line that Hydra would misread or that would write in the wrong place, else None.
+
+    Raises:
+        ConfigError: an override Hydra's grammar cannot read.
+    """
+    values = cmd.values()
+    for key in OUTPUT_DIRS:
+        problem = directory_problem(key, values[key]) if key in values else None
+        if problem:
+            return problem
+    if str(values.get("hydra.job.chdir")).lower() == "true":
+        return (
+            "hydra.job.chdir=true is not supported: a run writes into its run directory without changing the "
+            "working directory, so relative paths (the MLflow store, resume=) mean what they say; drop it"
+        )
+    if cmd.multirun and "resume" in values:
+        return "resume= continues one run and cannot be part of a sweep; drop -m"
+    groups = sorted(p.name for p in config_dir.iterdir() if p.is_dir() and p.name != "hydra")
+    return next((group_problem(g, values[g], config_dir) for g in groups if g in values), None)
+
+
+def directory_problem(key: str, value: Any) -> str | None:
+    """One line if ``key`` (``hydra.run.dir`` or ``hydra.sweep.dir``) names no folder that could be created."""
+    if not isinstance(value, str) or not value.strip():
+        return f"{key}= is empty: it would write into the working directory; name a folder, or leave {key} out"
+    path = Path(value)
+    limit = os.pathconf(path.anchor or ".", "PC_NAME_MAX")
+    too_long = next((part for part in path.parts if len(os.fsencode(part)) > limit), None)
+    if too_long is not None:
+        return (
+            f"{key}={value[:60]}…: the folder name '{too_long[:30]}…' is {len(os.fsencode(too_long))} bytes long, "
+            f"more than the {limit} this file system allows; choose a shorter {key}"
+        )
+    return None
+
+
+def group_problem(group: str, value: Any, config_dir: Path) -> str | None:
+    """One line if ``group=value`` selects no single option of a config group (``null``, or a list)."""
+    options = ", ".join(sorted(p.stem for p in (config_dir / group).glob("*.yaml")))
+    if value is None:
+        return f"{group}=null leaves the run without an {group}; choose one of {options}"
+    if isinstance(value, list):
+        shown = ",".join(map(str, value))
+        return (
+            f"{group}=[{shown}] selects several options at once (Hydra would merge them into one config); "
+            f"choose one of {options}, or run each with -m {group}={shown}"
+        )
+    return None
+
+
+def output_dir_problem(cmd: CommandLine) -> str | None:
+    """One line if Hydra could not create its output folder (``hydra.run.dir``, or ``hydra.sweep.dir`` with
+    ``-m``; by default ``./outputs`` or ``./multirun``), else None."""
+    key = "hydra.sweep.dir" if cmd.multirun else "hydra.run.dir"
+    values = cmd.values()
+    target = Path(str(values[key])) if key in values else Path(OUTPUT_DIRS[key])
+    blocker = unwritable_ancestor(target)
+    if blocker is None:
+        return None
+    return f"output directory {target} cannot be created ({blocker} is not writable); choose one with {key}=<dir>"
+
+
+def composed(cmd: CommandLine, config_dir: Path) -> dict[str, Any]:
+    """The config ``cmd`` composes, as a plain dict without Hydra's node (for a sweep: every swept key with its
+    first value; each job's values are validated as it starts).
+
+    Raises:
+        ConfigError: an unknown group option or key, or bad syntax; one line naming the fix.
+    """
+    from hydra import compose, initialize_config_dir
+    from hydra.errors import HydraException, MissingConfigException
+    from omegaconf import OmegaConf
+    from omegaconf.errors import OmegaConfBaseException
+
+    overrides = [first_value(o) for o in cmd.overrides if not o.startswith("hydra.")]
+    try:
+        with initialize_config_dir(config_dir=str(config_dir.resolve()), version_base=None):
+            config = compose("config", overrides=overrides)
+    except MissingConfigException as exc:
+        group, _, option = (exc.missing_cfg_file or "").partition("/")
+        raise ConfigError(
+            f"unknown {group} '{option}'; available: {', '.join(exc.options or [])} (pass {group}=<one of them>)"
+        ) from None
+    except HydraException as exc:
+        raise ConfigError(composition_message(str(exc).splitlines()[0], overrides, config_dir)) from None
+    try:
+        container = OmegaConf.to_container(config, resolve=True)
+    except OmegaConfBaseException as exc:
+        raise ConfigError(f"{str(exc).splitlines()[0]}; check the interpolations of the overrides") from None
+    container.pop("hydra", None)
+    return container
+
+
+def composition_message(first: str, overrides: list[str], config_dir: Path) -> str:
+    """One line for Hydra's refusal ``first`` of an override: a resumed run's locked keys, a key of another
+    group option (``algorithm.lam`` is a key of ``algorithm=variance_sac``), or an unknown key."""
+    match = re.search(r"override '([^']+)'", first)
+    key = match.group(1) if match else None
+    if key and any(o.startswith("resume=") for o in overrides):
+        from ideas.resume import CHANGEABLE
+
+        changeable = ", ".join(k for k in CHANGEABLE if k != "resume")
+        return (
+            f"resume: {key} may not be given: a resumed run keeps its own algorithm and env settings "
+            f"(it may change only {changeable}); drop that override"
+        )
+    owners = option_owners(key, overrides, config_dir) if key else []
+    if owners:
+        group = key.split(".", 1)[0]
+        choices = " or ".join(f"{group}={o}" for o in owners)
+        return f"{key} is a key of {choices}, not of the {group} chosen; add {group}={owners[0]} (or drop {key})"
+    return f"{first} Unknown key or bad override syntax; `--help` lists the keys."
+
+
+def option_owners(key: str, overrides: list[str], config_dir: Path) -> list[str]:
+    """The options of ``key``'s config group (``algorithm``, ``env``) whose config declares ``key``."""
+    from hydra import compose, initialize_config_dir
+    from hydra.errors import HydraException
+    from omegaconf import OmegaConf
+
+    group, _, rest = key.lstrip("+~").partition(".")
+    if not rest or not (config_dir / group).is_dir():
+        return []
+    selections = [o for o in overrides if "." not in o.split("=", 1)[0] and not o.startswith(f"{group}=")]
+    owners = []
+    for option in sorted(p.stem for p in (config_dir / group).glob("*.yaml")):
+        try:
+            with initialize_config_dir(config_dir=str(config_dir.resolve()), version_base=None):
+                config = compose("config", overrides=[*selections, f"{group}={option}"])
+        except HydraException:
+            continue
+        *parents, last = key.lstrip("+~").split(".")
+        node = OmegaConf.select(config, ".".join(parents), default=None)
+        if node is not None and last in node:
+            owners.append(option)
+    return owners
