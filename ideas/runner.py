@@ -26,6 +26,7 @@ from ideas.envs.registry import make_env
 from ideas.exit_codes import EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERRUPTED, EXIT_WRITE_FAILED
 from ideas.failures import first_line
 from ideas.framework import Framework, TrainingDiverged
+from ideas.hierarchy import build_levels
 from ideas.learning_curve import plot_success
 from ideas.loop import LoopObserver, LoopState
 from ideas.progress import Progress
@@ -43,7 +44,7 @@ def build_agent(spec: RunSpec) -> Framework:
     # Trained weights and Adam moments drift into subnormal floats, which run ~2x slower on CPUs.
     torch.set_flush_denormal(True)
     make = partial(make_env, spec.env_name, spec.env_params)
-    return spec.algorithm(make, spec.algorithm_hp, spec.run)
+    return build_levels(spec.algorithm, make, spec.level_hps, spec.run, spec.hierarchy)
 
 
 def trained_agent(run_dir: Path) -> tuple[Framework, TrainingCheckpoint]:
