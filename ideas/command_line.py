@@ -22,6 +22,7 @@ VALUE_FLAGS = ("--cfg", "-c", "--package", "-p")  # Hydra's flags that take a va
 PLAIN_FLAGS = (*MULTIRUN, "--resolve", "-r", "--run")
 PRINTING_FLAGS = ("--cfg", "-c")  # Hydra prints the config and exits: no run to validate
 OUTPUT_DIRS = {"hydra.run.dir": "outputs", "hydra.sweep.dir": "multirun"}
+SEARCHPATH = "hydra.searchpath="
 SYNTAX_FIX = "quote a value that holds spaces or non-ASCII characters: key='value'"
 
 
@@ -190,7 +191,8 @@ def composed(cmd: CommandLine, config_dir: Path) -> dict[str, Any]:
     from omegaconf import OmegaConf
     from omegaconf.errors import OmegaConfBaseException
 
-    overrides = [first_value(o) for o in cmd.overrides if not o.startswith("hydra.")]
+    # Hydra's own keys stay out, except the search path, which can bring config groups (a user's plugin).
+    overrides = [first_value(o) for o in cmd.overrides if not o.startswith("hydra.") or o.startswith(SEARCHPATH)]
     try:
         with initialize_config_dir(config_dir=str(config_dir.resolve()), version_base=None):
             config = compose("config", overrides=overrides)
