@@ -6,6 +6,7 @@ import shutil
 import subprocess
 import sys
 import time
+from functools import partial
 from pathlib import Path
 
 import pytest
@@ -19,13 +20,28 @@ from ideas.hyperparameters import ConfigError
 from tests.conftest import TINY, TRAIN, tracking_uri
 
 
-def checkpointed_run(tmp_path: Path, epoch: int = 2, uri: str | None = None) -> tuple[Path, str]:
-    """A run directory whose checkpoint (at ``epoch``, an empty training state) belongs to a FINISHED run of the
-    test's store: everything a resume checks before it builds the agent."""
+@pytest.fixture(scope="module")
+def empty_store(tmp_path_factory) -> Path:
+    """An MLflow store with the experiment ``ideas`` and no runs (built once: its migrations take seconds)."""
+    db = tmp_path_factory.mktemp("store") / "mlflow.db"
+    MlflowClient(f"sqlite:///{db}").create_experiment("ideas")
+    return db
+
+
+@pytest.fixture
+def checkpointed_run(tmp_path, empty_store):
+    """``checkpointed_run(epoch=2, uri=None)``: a run directory whose checkpoint (at ``epoch``, an empty training
+    state, config with the store ``uri``) belongs to a FINISHED run of the test's store: everything a resume
+    checks before it builds the agent. Returns the directory and the run id."""
+    shutil.copy(empty_store, tmp_path / "mlflow.db")
+    return partial(checkpointed_run_in, tmp_path)
+
+
+def checkpointed_run_in(tmp_path: Path, epoch: int = 2, uri: str | None = None) -> tuple[Path, str]:
     uri = uri or tracking_uri(tmp_path)
     config = composed(CommandLine.parse([*TINY, f"mlflow.tracking_uri={uri}"]), CONFIG_DIR)
     client = MlflowClient(tracking_uri(tmp_path))
-    run = client.create_run(client.create_experiment("ideas"))
+    run = client.create_run(client.get_experiment_by_name("ideas").experiment_id)
     client.set_terminated(run.info.run_id, "FINISHED")
     run_dir = tmp_path / "run"
     run_dir.mkdir()
@@ -50,39 +66,39 @@ def resumption(*argv: str):
     return checked
 
 
-def test_a_run_deleted_in_mlflow_is_refused_with_the_command_that_restores_it(tmp_path):
-    run_dir, run_id = checkpointed_run(tmp_path)
+def test_a_run_deleted_in_mlflow_is_refused_with_the_command_that_restores_it(tmp_path, checkpointed_run):
+    run_dir, run_id = checkpointed_run()
     MlflowClient(tracking_uri(tmp_path)).delete_run(run_id)
     message = refusal(f"resume={run_dir}")
     assert message.startswith(f"resume: MLflow run {run_id} was deleted in {tracking_uri(tmp_path)}; restore it")
     assert f"mlflow runs restore --run-id {run_id}" in message
 
 
-def test_a_run_missing_from_its_store_is_refused(tmp_path):
-    run_dir, _ = checkpointed_run(tmp_path)
+def test_a_run_missing_from_its_store_is_refused(tmp_path, checkpointed_run):
+    run_dir, _ = checkpointed_run()
     state = TrainingCheckpoint.load(run_dir / FILENAME)
     TrainingCheckpoint({}, state.config, "f" * 32, str(run_dir), 1, 2).save(run_dir / FILENAME)
     assert refusal(f"resume={run_dir}").startswith(f"resume: MLflow run {'f' * 32} is not in ")
 
 
-def test_fewer_epochs_than_were_trained_are_refused(tmp_path):
-    run_dir, _ = checkpointed_run(tmp_path, epoch=4)
+def test_fewer_epochs_than_were_trained_are_refused(tmp_path, checkpointed_run):
+    run_dir, _ = checkpointed_run(epoch=4)
     message = refusal(f"resume={run_dir}", "n_epochs=2")
     assert message.startswith("resume: n_epochs=2 is below the 4 epochs the run has trained; pass n_epochs>=4")
     checked = resumption(f"resume={run_dir}", "n_epochs=4")
     assert checked.run.spec.run.n_epochs == 4 and checked.run.resumed.changes == {"n_epochs": 4}
 
 
-def test_a_changed_checkpoint_is_refused(tmp_path):
-    run_dir, _ = checkpointed_run(tmp_path)
+def test_a_changed_checkpoint_is_refused(tmp_path, checkpointed_run):
+    run_dir, _ = checkpointed_run()
     data = bytearray((run_dir / FILENAME).read_bytes())
     data[len(data) // 2] ^= 0xFF
     (run_dir / FILENAME).write_bytes(bytes(data))
     assert "does not match the sha256 digest written with it" in refusal(f"resume={run_dir}")
 
 
-def test_resume_writes_into_its_own_directory_and_hydra_keeps_the_runs_files(tmp_path):
-    run_dir, _ = checkpointed_run(tmp_path)
+def test_resume_writes_into_its_own_directory_and_hydra_keeps_the_runs_files(tmp_path, checkpointed_run):
+    run_dir, _ = checkpointed_run()
     checked = resumption(f"resume={run_dir}")
     run_dir_override, subdir = checked.overrides
     assert run_dir_override == f"hydra.run.dir='{run_dir}'"
@@ -91,8 +107,8 @@ def test_resume_writes_into_its_own_directory_and_hydra_keeps_the_runs_files(tmp
     assert message.startswith(f"resume: the run continues in its own directory {run_dir}, not in hydra.run.dir=")
 
 
-def test_a_moved_directory_continues_its_run_and_a_copy_becomes_a_new_one(tmp_path):
-    original, run_id = checkpointed_run(tmp_path)
+def test_a_moved_directory_continues_its_run_and_a_copy_becomes_a_new_one(tmp_path, checkpointed_run):
+    original, run_id = checkpointed_run()
     copy = tmp_path / "copy"
     shutil.copytree(original, copy)
     resumed = resumption(f"resume={copy}").run.resumed
@@ -110,10 +126,10 @@ def test_a_relative_store_is_recorded_absolute(tmp_path, monkeypatch):
     assert run.config["mlflow"]["tracking_uri"] == f"sqlite:///{tmp_path}/mlflow.db"
 
 
-def test_a_store_that_is_not_where_the_checkpoint_says_leaves_nothing_behind(tmp_path, monkeypatch):
+def test_a_store_that_is_not_where_the_checkpoint_says_leaves_nothing_behind(tmp_path, monkeypatch, checkpointed_run):
     """A checkpoint written before stores were recorded absolute names ``sqlite:///mlflow.db``: resumed from a
     folder without that store, the refusal says so and creates neither a store nor an outputs folder."""
-    run_dir, _ = checkpointed_run(tmp_path, uri="sqlite:///mlflow.db")
+    run_dir, _ = checkpointed_run(uri="sqlite:///mlflow.db")
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
     monkeypatch.chdir(elsewhere)
