@@ -29,11 +29,10 @@ from ideas.hyperparameters import hyper
 from ideas.level import Level
 from ideas.loop import LoopObserver, LoopState
 from ideas.replay import Batch, LevelReplay
-from ideas.rollouts import EnvFactory
 from ideas.settings import RunSettings
 from ideas.training_state import declared_parts, level_state, load_level_state, parameter_digest
 
-__all__ = ["Batch", "EnvFactory", "Framework", "FrameworkHyperparameters", "TrainingDiverged"]
+__all__ = ["Batch", "Framework", "FrameworkHyperparameters", "TrainingDiverged"]
 
 SPARSE_REWARD_BOUNDS = (-1.0, 0.0)  # every goal env here: -1 while the goal is missed, 0 once it is reached
 

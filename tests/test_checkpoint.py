@@ -112,27 +112,27 @@ def test_a_crash_while_writing_keeps_the_previous_checkpoint(tmp_path, monkeypat
     assert not list(tmp_path.glob("*.tmp"))
 
 
-def test_killed_run_resumed_equals_uninterrupted_run(tmp_path):
-    straight, killed = tmp_path / "straight", tmp_path / "killed"
-    straight.mkdir()
-    killed.mkdir()
-    assert run_train(straight, *RUN).returncode == 0
-
+def kill_in_epoch_3(folder, *args):
+    """Train ``args`` in ``folder`` (store and ``out/`` there) and SIGKILL the run early in its third epoch."""
     env = dict(os.environ, PYTHONUNBUFFERED="1")
-    cmd = [
-        sys.executable,
-        str(TRAIN),
-        *RUN,
-        f"mlflow.tracking_uri={tracking_uri(killed)}",
-        f"hydra.run.dir={killed / 'out'}",
-    ]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=killed, env=env)
+    cmd = [sys.executable, str(TRAIN), *args, f"mlflow.tracking_uri={tracking_uri(folder)}",
+           f"hydra.run.dir={folder / 'out'}"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=folder, env=env)
     for line in iter(proc.stdout.readline, ""):
         if "epoch 2:" in line:
             break
     time.sleep(0.7)  # into epoch 3
     proc.send_signal(signal.SIGKILL)
     proc.wait()
+
+
+def test_killed_run_resumed_equals_uninterrupted_run(tmp_path):
+    straight, killed = tmp_path / "straight", tmp_path / "killed"
+    straight.mkdir()
+    killed.mkdir()
+    assert run_train(straight, *RUN).returncode == 0
+
+    kill_in_epoch_3(killed, *RUN)
     assert only_run(killed).info.status == "RUNNING"
 
     resumed = run_train(killed, f"resume={killed / 'out'}")

@@ -3,17 +3,14 @@ exact resume after kill -9, the hierarchy keys in --help and as params, bad comb
 
 from __future__ import annotations
 
-import os
-import signal
 import subprocess
 import sys
-import time
 
 import pytest
 from mlflow.tracking import MlflowClient
 
 from tests.conftest import TINY, TRAIN, experiment_id, run_train, tracking_uri
-from tests.test_checkpoint import RUN, metrics_by_key, only_run
+from tests.test_checkpoint import RUN, kill_in_epoch_3, metrics_by_key, only_run
 from tests.test_mpi import mpiexec, train_args
 
 LEVELS = ("hierarchy.levels=2", "hierarchy.time_scales=[5]")  # FetchReach's 50 steps: 10 subgoals of 5 steps
@@ -24,16 +21,7 @@ def test_a_killed_two_level_run_resumed_equals_an_uninterrupted_one(tmp_path):
     straight.mkdir()
     killed.mkdir()
     assert run_train(straight, *RUN, *LEVELS).returncode == 0
-    env = dict(os.environ, PYTHONUNBUFFERED="1")
-    cmd = [sys.executable, str(TRAIN), *RUN, *LEVELS, f"mlflow.tracking_uri={tracking_uri(killed)}",
-           f"hydra.run.dir={killed / 'out'}"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=killed, env=env)
-    for line in iter(proc.stdout.readline, ""):
-        if "epoch 2:" in line:
-            break
-    time.sleep(0.7)  # into epoch 3
-    proc.send_signal(signal.SIGKILL)
-    proc.wait()
+    kill_in_epoch_3(killed, *RUN, *LEVELS)
     resumed = run_train(killed, f"resume={killed / 'out'}")
     assert resumed.returncode == 0, resumed.stderr
     keys = ("test/success_rate", "level0/critic_loss", "level1/critic_loss", "level1/actor_loss",
