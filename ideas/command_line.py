@@ -33,8 +33,9 @@ class CommandLine:
     Attributes:
         flags: the flags, e.g. ``["-m"]`` or ``["--cfg"]`` (their values dropped).
         overrides: the ``key=value`` overrides, in order.
-        foreign: a flag that changes where the config comes from or what Hydra does (``--config-dir``,
-            ``--info``, ...): such a command line is left to Hydra.
+        foreign: a flag or an override that changes where the config comes from or what Hydra does
+            (``--config-dir``, ``--info``, ``hydra/launcher=…``, ``hydra.searchpath=…``): such a command line is
+            left to Hydra.
     """
 
     flags: tuple[str, ...]
@@ -55,6 +56,7 @@ class CommandLine:
             if name in VALUE_FLAGS and "=" not in arg:
                 next(args, None)
             foreign = foreign or name not in VALUE_FLAGS + PLAIN_FLAGS
+        foreign = foreign or any(o.startswith(("hydra/", "hydra.searchpath")) for o in overrides)
         return cls(tuple(flags), tuple(overrides), foreign)
 
     @property
