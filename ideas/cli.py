@@ -48,7 +48,8 @@ class Preflight:
 
 def preflight(argv: list[str], config_dir: Path) -> Preflight:
     """Every check of a command line before Hydra starts: nothing is created when one fails (no run folder, no
-    MLflow store), and no torch, MLflow or gymnasium is imported for a mistake on the command line itself.
+    MLflow store). A mistake in the syntax, a group, a folder or a run setting is refused before torch, MLflow
+    or gymnasium is imported; ``algorithm.*`` and ``env.*`` keys need the plugin's and the env's declarations.
 
     Command lines with flags that change where the config comes from are left to Hydra.
 

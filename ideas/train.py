@@ -4,8 +4,7 @@
 ``mpirun -np N python -m ideas.train ...`` runs N workers.
 
 The command line is checked before Hydra starts (:func:`ideas.cli.preflight`): a mistake is refused in one
-line and leaves nothing behind, without importing torch, MLflow or gymnasium when the command line itself is
-wrong. A sweep (``-m``) ends with a summary of its jobs.
+line and leaves nothing behind. A sweep (``-m``) ends with a summary of its jobs.
 """
 
 from __future__ import annotations
