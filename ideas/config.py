@@ -27,12 +27,17 @@ class RunSpec:
 
     run: RunSettings
     algorithm_name: str
-    algorithm: type[Framework]
+    algorithm_plugin: str | None
     algorithm_hp: Any
     env_name: str
     env_params: Any
     hierarchy: HierarchySettings = field(default_factory=HierarchySettings)
     level_hps: tuple[Any, ...] = ()
+
+    @property
+    def algorithm(self) -> type[Framework]:
+        """The plugin class (imported on first use: torch)."""
+        return algorithms.load(self.algorithm_name, self.algorithm_plugin)
 
     def params(self, world_size: int) -> dict[str, Any]:
         """The whole resolved config as ``{dotted key: value}``, keys as typed on the command line; the
@@ -65,7 +70,8 @@ class RunSpec:
 def load_spec(cfg: dict[str, Any]) -> RunSpec:
     """Validate a composed config (a plain dict, interpolations resolved).
 
-    The run's own settings are checked before the plugin and the env are imported (torch, gymnasium).
+    The run's own settings and a built-in plugin's are checked before the plugin and the env are imported
+    (torch, gymnasium).
 
     Raises:
         ConfigError: one line naming the first bad key and what is allowed.
@@ -79,8 +85,8 @@ def load_spec(cfg: dict[str, Any]) -> RunSpec:
     plugin = algo_cfg.pop("plugin", None)
     if not isinstance(name, str):
         raise ConfigError("algorithm.name is missing; choose a group option such as algorithm=sac")
-    cls = algorithms.load(name, plugin)
-    hp = parse(cls.Hyperparameters, algo_cfg, "algorithm")
+    declared = algorithms.declaration(name, plugin)
+    hp = parse(declared, algo_cfg, "algorithm")
     env_name = env_cfg.pop("name", None)
     if not isinstance(env_name, str):
         raise ConfigError("env.name is missing; choose a group option such as env=FetchReach")
@@ -91,9 +97,9 @@ def load_spec(cfg: dict[str, Any]) -> RunSpec:
     env_params = parse(env_entry.Parameters, env_cfg, "env")
     _check_schedule(run, hp, env_entry.horizon(env_params))
     hierarchy.horizons(env_entry.horizon(env_params))
-    level_hps = level_hyperparameters(cls.Hyperparameters, hp, level_overrides, hierarchy.levels)
+    level_hps = level_hyperparameters(declared, hp, level_overrides, hierarchy.levels)
     check_memory(run, hp, env_entry, env_params)
-    return RunSpec(run, name, cls, hp, env_name, env_params, hierarchy, level_hps)
+    return RunSpec(run, name, plugin, hp, env_name, env_params, hierarchy, level_hps)
 
 
 def spec_from_overrides(overrides: Sequence[str] = (), config_dir: Path = CONFIG_DIR) -> RunSpec:

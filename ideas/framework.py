@@ -16,7 +16,6 @@ import abc
 import math
 import time
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
@@ -24,8 +23,8 @@ import torch
 from torch import nn
 
 from ideas import mpi
+from ideas.algorithms.declarations import FrameworkHyperparameters
 from ideas.hierarchy import EpisodeRecord, EpisodeRunner
-from ideas.hyperparameters import hyper
 from ideas.level import Level
 from ideas.loop import LoopObserver, LoopState
 from ideas.replay import Batch, LevelReplay
@@ -35,34 +34,6 @@ from ideas.training_state import declared_parts, level_state, load_level_state, 
 __all__ = ["Batch", "Framework", "FrameworkHyperparameters", "TrainingDiverged"]
 
 SPARSE_REWARD_BOUNDS = (-1.0, 0.0)  # every goal env here: -1 while the goal is missed, 0 once it is reached
-
-
-@dataclass(frozen=True)
-class FrameworkHyperparameters:
-    """Hyperparameters every plugin inherits: discount, network width, replay, relabelling, normalisation,
-    exploration and update schedule. An environment's config may set any of these (``ideas/conf/env/*.yaml``), so
-    every plugin accepts the settings an environment brings."""
-
-    gamma: float = hyper(0.95, "discount factor γ", low=0.0, high=1.0, low_open=True, high_open=True)
-    hidden: tuple[int, ...] = hyper((256, 256, 256), "hidden layer sizes of the networks", low=1)
-
-    batch_size: int = hyper(256, "transitions per gradient step", low=1)
-    buffer_size: int = hyper(1_000_000, "replay capacity in transitions (per worker)", low=1)
-    her_k: int = hyper(4, "HER 'future' goals per real goal; relabel probability k/(k+1)", low=0)
-    her_priority: str = hyper(
-        "uniform",
-        "episode replay: uniform, or energy (episodes whose achieved goals gained energy, Zhao & Tresp 2018)",
-        choices=("uniform", "energy"),
-    )
-    n_step: int = hyper(1, "reward steps a replayed transition sums before it bootstraps (n-step returns)", low=1)
-    updates_per_step: float = hyper(1.0, "gradient steps per env step (per worker)", low=0.0, low_open=True)
-    norm_clip: float = hyper(5.0, "normalised observations and goals are clipped to ±norm_clip", low=0.0, low_open=True)
-    random_eps: float = hyper(
-        0.0, "probability of a uniformly random rollout action instead of the policy's", low=0.0, high=1.0
-    )
-    clip_target: bool = hyper(
-        False, "clip TD targets to the discounted return's range [r_min/(1-γ), r_max/(1-γ)] (baselines' HER)"
-    )
 
 
 class TrainingDiverged(RuntimeError):

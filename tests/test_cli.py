@@ -243,13 +243,15 @@ def test_a_folder_name_too_long_for_the_file_system_is_one_line(tmp_path):
 
 
 def test_a_mistake_on_the_command_line_is_refused_without_importing_torch_mlflow_or_gymnasium(tmp_path):
-    """Refused in a moment: the run's own keys, the groups and the syntax are checked before the heavy imports."""
+    """Refused in a moment: the run's own keys, the groups, the syntax and a built-in plugin's keys are checked
+    before the heavy imports."""
     script = f"""
 import sys
 from ideas.cli import preflight
 from ideas.config import CONFIG_DIR
 from ideas.hyperparameters import ConfigError
-for argv in (["seed=abc"], ["n_epochs=0"], ["algorithm=nope"], ["nokey=1"], ["resume="], ["hydra.run.dir="]):
+for argv in (["seed=abc"], ["n_epochs=0"], ["algorithm=nope"], ["nokey=1"], ["resume="], ["hydra.run.dir="],
+             ["algorithm.gamma=1.5"], ["algorithm=variance_sac", "algorithm.lam=2"]):
     try:
         preflight([*argv, "mlflow.tracking_uri=sqlite:///{tmp_path}/m.db"], CONFIG_DIR)
     except ConfigError:

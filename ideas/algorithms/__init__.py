@@ -19,6 +19,8 @@ BUILTIN = {
     "sac": "ideas.algorithms.sac:SAC",
     "variance_sac": "ideas.algorithms.variance_sac:VarianceSAC",
 }
+# The built-in plugins' declarations (``Hyperparameters``), in a module without torch.
+BUILTIN_DECLARATIONS = {"sac": "SACHyperparameters", "variance_sac": "VarianceSACHyperparameters"}
 ENTRY_POINT_GROUP = "ideas.algorithms"
 
 
@@ -26,6 +28,20 @@ def registered() -> dict[str, str]:
     """Algorithm name -> ``module:Class`` for the built-in and entry-point plugins."""
     found = {ep.name: ep.value for ep in entry_points(group=ENTRY_POINT_GROUP)}
     return BUILTIN | found
+
+
+def declaration(name: str, plugin: str | None = None) -> type:
+    """The hyperparameter dataclass of the plugin ``name`` (or ``plugin``): for a built-in plugin without
+    importing it (so without torch), for any other from its class.
+
+    Raises:
+        ConfigError: as :func:`load`.
+    """
+    if plugin is None and name in BUILTIN_DECLARATIONS and registered()[name] == BUILTIN[name]:
+        from ideas.algorithms import declarations
+
+        return getattr(declarations, BUILTIN_DECLARATIONS[name])
+    return load(name, plugin).Hyperparameters
 
 
 def load(name: str, plugin: str | None = None) -> type[Framework]:

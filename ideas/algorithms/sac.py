@@ -7,29 +7,15 @@ from __future__ import annotations
 
 import copy
 import math
-from dataclasses import dataclass
 
 import torch
 from torch import nn
 
-from ideas.framework import Batch, Framework, FrameworkHyperparameters
-from ideas.hyperparameters import hyper
+from ideas.algorithms.declarations import SACHyperparameters
+from ideas.framework import Batch, Framework
 from ideas.level import Level
 from ideas.networks import CriticEnsemble, SquashedGaussianActor
 from ideas.settings import RunSettings
-
-
-@dataclass(frozen=True)
-class SACHyperparameters(FrameworkHyperparameters):
-    """SAC's hyperparameters (plus the framework's replay and schedule settings)."""
-
-    n_critics: int = hyper(2, "critics in the ensemble; their minimum forms the target", low=1)
-    tau: float = hyper(0.05, "Polyak rate of the target critics", low=0.0, high=1.0, low_open=True)
-    actor_lr: float = hyper(1e-3, "Adam learning rate of the actor", low=0.0, low_open=True)
-    critic_lr: float = hyper(1e-3, "Adam learning rate of the critics", low=0.0, low_open=True)
-    alpha_lr: float = hyper(1e-3, "Adam learning rate of log α", low=0.0, low_open=True)
-    alpha: float = hyper(0.1, "initial temperature α (fixed if learn_alpha=false)", low=0.0, low_open=True)
-    learn_alpha: bool = hyper(True, "learn α towards the target entropy -dim(A)")
 
 
 class Temperature(nn.Module):

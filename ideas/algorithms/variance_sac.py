@@ -14,39 +14,17 @@ bounds the bonus widens (:meth:`VarianceSAC.reward_bounds`). SAC's update sequen
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 import torch
 
 from ideas import mpi
-from ideas.algorithms.sac import SAC, SACHyperparameters
+from ideas.algorithms.declarations import VarianceSACHyperparameters
+from ideas.algorithms.sac import SAC
 from ideas.framework import Batch
-from ideas.hyperparameters import hyper
 from ideas.level import Level
 from ideas.settings import RunSettings
 
 EPS = 1e-8
-
-
-@dataclass(frozen=True)
-class VarianceSACHyperparameters(SACHyperparameters):
-    """SAC's hyperparameters plus the curiosity bonus.
-
-    The defaults are the configuration that learned BlockStack on five seeds: two critics, eq. (11), λ 0.2.
-    The paper's settings are ``n_critics=4 target=eq10 lam=0.1``; four target critics' minimum
-    learned neither BlockStack nor AntReach in their budgets (docs/tuning.md).
-    """
-
-    n_critics: int = hyper(2, "critics in the ensemble; their variance is the curiosity signal", low=2)
-    lam: float = hyper(0.2, "λ, weight of the curiosity bonus S against the reward", low=0.0, high=1.0)
-    target: str = hyper("eq11", "TD target with the bonus: eq10 or eq11 of the paper", choices=("eq10", "eq11"))
-    bonus: bool = hyper(
-        True, "add λ·S to the TD target (false: the ablation, eq. 10/11's reweighting by λ without the bonus)"
-    )
-    var_momentum: float = hyper(
-        0.99, "EMA momentum of the Var_min / Var_max estimates (0: last batch only)", low=0.0, high=1.0, high_open=True
-    )
 
 
 class VarianceRange:
