@@ -71,6 +71,7 @@ class Framework(abc.ABC):
         self.space = level.space
         self.device = torch.device(run.device)
         self.bf16 = uses_bf16(run.precision, self.device)
+        self.rank = mpi.rank()
         self.world_size = mpi.world_size()
         self.rng = level.rng
         self.obs_dim, self.goal_dim, self.act_dim = self.space.obs_dim, self.space.goal_dim, self.space.act_dim
@@ -80,7 +81,8 @@ class Framework(abc.ABC):
         self.levels: list[Framework] = [*(level.below.levels if level.below else []), self]
         self.envs = level.envs
         self.episodes = EpisodeRunner(self.levels, level.envs, level.hierarchy, level.rng) if level.envs else None
-        self.loop = LoopState()
+        # One loop position for all levels, so a plugin reads the epoch (self.loop.epoch) at any level.
+        self.loop = level.below.loop if level.below else LoopState()
         self.stop_requested = False
 
     # ----------------------------------------------------------------- plugin interface
@@ -328,7 +330,7 @@ class Framework(abc.ABC):
             raise ValueError(f"the checkpoint has {len(state['levels'])} level(s), this agent {len(self.levels)}")
         for level, saved in zip(self.levels, state["levels"], strict=True):
             load_level_state(level, saved, worker_state)
-        self.loop = LoopState.from_state_dict(state["loop"])
+        self.loop.load_state_dict(state["loop"])
         if not worker_state:
             return
         rng = state["rng"]

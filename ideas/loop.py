@@ -74,6 +74,16 @@ class LoopState:
         """
         return cls(**{f.name: _copied(state[f.name]) for f in fields(cls)})
 
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Take over the position :meth:`state_dict` wrote, in place (every level holds this one object).
+
+        Raises:
+            KeyError: a field is missing (a checkpoint of another version of the code).
+        """
+        restored = self.from_state_dict(state)
+        for f in fields(self):
+            setattr(self, f.name, getattr(restored, f.name))
+
     def start_epoch(self) -> None:
         """Reset the per-epoch counters once an epoch is finished."""
         self.episode_in_epoch, self.sums, self.epoch_seconds = 0, {}, 0.0

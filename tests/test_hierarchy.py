@@ -113,6 +113,16 @@ def test_every_level_relabels_its_goals_with_what_it_achieved_later():
     assert {round(float(g), 4) for g in b.goals[:, 0]} <= {0.1, 0.2, 0.3, 0.4, 0.5}
 
 
+def test_every_level_reads_the_one_loop_position_also_after_a_resume():
+    agent = point_agent()
+    bottom, top = agent.levels
+    assert bottom.loop is top.loop
+    trained = point_agent(run=RUN | {"n_epochs": 1})
+    trained.learn()
+    agent.load_training_state(trained.training_state(include_buffer=False))
+    assert bottom.loop is top.loop and bottom.loop.epoch == 1
+
+
 def test_every_level_of_a_hierarchy_bounds_its_target_to_minus_h_zero():
     agent = point_agent()
     bottom, top = agent.levels
