@@ -189,17 +189,11 @@ class _SteppedPolicy:
             return
         if not self.subgoals:
             self.subgoals = [obs["desired_goal"]] * (len(levels) - 1)
-        period = 1
-        periods = []
-        for level in levels[:-1]:
-            period *= level.space.horizon
-            periods.append(period)
         for i in range(len(levels) - 1, 0, -1):  # top-down: a new subgoal where the level below starts anew
-            if self.steps % periods[i - 1] == 0:
+            level = levels[i]
+            if self.steps % level.space.steps_per_action == 0:
                 goal = obs["desired_goal"] if i == len(levels) - 1 else self.subgoals[i]
-                level = levels[i]
                 self.subgoals[i - 1] = level.space.to_box(level.policy_action(obs["observation"], goal, True))
-
 
 def level_spaces(env: Any, settings: HierarchySettings) -> list[LevelSpace]:
     """Every level's space, bottom-up, for ``env`` (a training env) and ``settings``."""
@@ -216,11 +210,11 @@ def level_spaces(env: Any, settings: HierarchySettings) -> list[LevelSpace]:
     boxes = [(env.action_space.low, env.action_space.high)]
     if settings.levels > 1:
         boxes += [goal_box(env)] * (settings.levels - 1)
-    # Seconds per action of each level: a level above the bottom acts once per attempt of the level below.
-    periods = [dt * int(np.prod(horizons[:i])) for i in range(settings.levels)]
+    # Env steps per action of each level: a level above the bottom acts once per attempt of the level below.
+    steps = [int(np.prod(horizons[:i])) for i in range(settings.levels)]
     return [
         LevelSpace(i, settings.levels, obs_dim, goal_dim, np.asarray(low, np.float32), np.asarray(high, np.float32),
-                   horizons[i], reward_fn, periods[i])
+                   horizons[i], reward_fn, dt * steps[i], steps[i])
         for i, (low, high) in enumerate(boxes)
     ]
 

@@ -42,6 +42,8 @@ class LevelSpace:
         reward_fn: the env's vectorised reward (achieved (B, g), goal (B, g)) -> (B,), -1 or 0.
         dt: seconds per action of the level (for energy-based replay priority): the env's step at the bottom,
             H times the level below's above it.
+        steps_per_action: env steps one action of the level lasts: 1 at the bottom, the product of the time
+            scales below it above.
     """
 
     index: int
@@ -53,6 +55,7 @@ class LevelSpace:
     horizon: int
     reward_fn: RewardFn
     dt: float
+    steps_per_action: int = 1
 
     @property
     def act_dim(self) -> int:
