@@ -119,7 +119,8 @@ class EpisodeRunner:
         space = level.space
         proposed = self._subgoal_action(level, obs, goal) if noise else self._greedy(level, obs, goal)
         tested = noise and self.rng.random() < self.settings.subgoal_test_rate
-        subgoal = space.to_box(proposed)
+        origin = obs["achieved_goal"]
+        subgoal = space.subgoal(proposed, origin)
         start = obs["observation"]
         obs = self._attempt(index - 1, obs, subgoal, stepper, noise and not tested, record)
         reached = space.reached(obs["achieved_goal"], subgoal)
@@ -133,7 +134,7 @@ class EpisodeRunner:
                     record.count(index, "penalties")
                     level.replay.penalties.add(start, goal, proposed)
         # Hindsight action: the subgoal actually reached stands for the one proposed when it was missed.
-        hindsight = proposed if reached else space.from_box(obs["achieved_goal"])
+        hindsight = proposed if reached else space.subgoal_action(obs["achieved_goal"], origin)
         return obs, hindsight
 
     def _subgoal_action(self, level: Framework, obs: Observation, goal: np.ndarray) -> np.ndarray:
@@ -193,7 +194,8 @@ class _SteppedPolicy:
             level = levels[i]
             if self.steps % level.space.steps_per_action == 0:
                 goal = obs["desired_goal"] if i == len(levels) - 1 else self.subgoals[i]
-                self.subgoals[i - 1] = level.space.to_box(level.policy_action(obs["observation"], goal, True))
+                action = level.policy_action(obs["observation"], goal, True)
+                self.subgoals[i - 1] = level.space.subgoal(action, obs["achieved_goal"])
 
 def level_spaces(env: Any, settings: HierarchySettings) -> list[LevelSpace]:
     """Every level's space, bottom-up, for ``env`` (a training env) and ``settings``."""
@@ -207,6 +209,8 @@ def level_spaces(env: Any, settings: HierarchySettings) -> list[LevelSpace]:
 
     dt = float(getattr(env.unwrapped, "dt", 1.0))
     horizons = settings.horizons(env.spec.max_episode_steps)
+    settings.check_goal_size(goal_dim)
+    offset = np.asarray(settings.subgoal_offset, np.float32) if settings.subgoal_offset else None
     boxes = [(env.action_space.low, env.action_space.high)]
     if settings.levels > 1:
         boxes += [goal_box(env)] * (settings.levels - 1)
@@ -214,7 +218,7 @@ def level_spaces(env: Any, settings: HierarchySettings) -> list[LevelSpace]:
     steps = [int(np.prod(horizons[:i])) for i in range(settings.levels)]
     return [
         LevelSpace(i, settings.levels, obs_dim, goal_dim, np.asarray(low, np.float32), np.asarray(high, np.float32),
-                   horizons[i], reward_fn, dt * steps[i], steps[i])
+                   horizons[i], reward_fn, dt * steps[i], steps[i], offset if i > 0 else None)
         for i, (low, high) in enumerate(boxes)
     ]
 

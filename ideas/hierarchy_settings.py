@@ -31,6 +31,10 @@ class HierarchySettings:
     subgoal_noise: float = hyper(
         0.1, "std of the Gaussian noise on a training subgoal, in the policy's [-1, 1] units", low=0.0
     )
+    subgoal_offset: tuple[float, ...] = hyper(
+        (), "largest offset of a subgoal from where it is proposed, per goal coordinate (empty: anywhere in the "
+        "env's goal box, as HAC)", low=0.0, low_open=True,
+    )
 
     def check_together(self, prefix: str) -> None:
         """One time scale per level above the bottom."""
@@ -41,6 +45,19 @@ class HierarchySettings:
             raise ConfigError(
                 f"{key}={list(self.time_scales)} needs {self.levels - 1} value(s) for {prefix}.levels={self.levels} "
                 f"(one H per level above the bottom); try {fix}"
+            )
+
+    def check_goal_size(self, goal_dim: int) -> None:
+        """Subgoal offsets, if given, one per coordinate of the env's goal (known once the env is made).
+
+        Raises:
+            ConfigError: another number of offsets.
+        """
+        if self.levels > 1 and self.subgoal_offset and len(self.subgoal_offset) != goal_dim:
+            raise ConfigError(
+                f"hierarchy.subgoal_offset={list(self.subgoal_offset)} has {len(self.subgoal_offset)} value(s); "
+                f"the env's goal has {goal_dim} coordinates: give one offset per coordinate, or "
+                f"hierarchy.subgoal_offset=[] for subgoals anywhere in the goal box"
             )
 
     def horizons(self, episode_steps: int) -> tuple[int, ...]:
@@ -78,6 +95,8 @@ def parse_hierarchy(values: Mapping[str, Any]) -> tuple[HierarchySettings, dict[
         # An empty list, or a flat agent: no level above the bottom (an env's config may bring time scales for
         # its levels, which `hierarchy.levels=1` alone then sets aside).
         values.pop("time_scales", None)
+    if not values.get("subgoal_offset"):
+        values.pop("subgoal_offset", None)  # an empty list: subgoals anywhere in the goal box
     settings = parse(HierarchySettings, values, "hierarchy")
     if not isinstance(overrides, Mapping):
         raise ConfigError(f"hierarchy.algorithm must map level<i> to algorithm keys, e.g. {EXAMPLE}")

@@ -44,6 +44,9 @@ class LevelSpace:
             H times the level below's above it.
         steps_per_action: env steps one action of the level lasts: 1 at the bottom, the product of the time
             scales below it above.
+        subgoal_offset: (goal_dim,) for a level above the bottom that proposes subgoals relative to the achieved
+            goal where it acts (HIRO-style): action 1 is that far from it, per coordinate; None for subgoals
+            anywhere in the box (HAC) and at the bottom.
     """
 
     index: int
@@ -56,6 +59,7 @@ class LevelSpace:
     reward_fn: RewardFn
     dt: float
     steps_per_action: int = 1
+    subgoal_offset: np.ndarray | None = None
 
     @property
     def act_dim(self) -> int:
@@ -85,6 +89,20 @@ class LevelSpace:
         low, high = self.action_low, self.action_high
         span = np.where(high > low, high - low, 1.0)
         return np.clip(2.0 * (value - low) / span - 1.0, -1.0, 1.0).astype(np.float32)
+
+    def subgoal(self, action: np.ndarray, origin: np.ndarray) -> np.ndarray:
+        """The subgoal (env goal coordinates, inside the box) that ``action`` in [-1, 1] proposes where the
+        achieved goal is ``origin``: ``origin + action · subgoal_offset``, or :meth:`to_box` without offsets."""
+        if self.subgoal_offset is None:
+            return self.to_box(action)
+        return np.clip(origin + action * self.subgoal_offset, self.action_low, self.action_high)
+
+    def subgoal_action(self, subgoal: np.ndarray, origin: np.ndarray) -> np.ndarray:
+        """The action in [-1, 1] that :meth:`subgoal` maps onto ``subgoal`` from ``origin`` (clipped when it
+        lies beyond the offsets). Hindsight action transitions use it for the subgoal actually reached."""
+        if self.subgoal_offset is None:
+            return self.from_box(subgoal)
+        return np.clip((subgoal - origin) / self.subgoal_offset, -1.0, 1.0).astype(np.float32)
 
     def reached(self, achieved: np.ndarray, goal: np.ndarray) -> bool:
         """Whether ``achieved`` is within the env's threshold of ``goal`` (reward 0)."""

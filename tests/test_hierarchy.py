@@ -25,7 +25,7 @@ RUN = {"n_epochs": 2, "epoch_steps": 8, "eval_episodes": 1, "precision": "fp32",
 def point_agent(test_rate: float = 0.0, her_k: int = 0, run: dict | None = None, **settings) -> Framework:
     """Two levels on the point line: the bottom gets H = 2 steps per subgoal, the top 4 / 2 = 2 subgoals."""
     hp = parse(SACHyperparameters, {"hidden": (8,), "batch_size": 4, "her_k": her_k, "buffer_size": 64}, "algorithm")
-    hierarchy = HierarchySettings(2, (2,), test_rate, settings.get("noise", 0.0))
+    hierarchy = HierarchySettings(2, (2,), test_rate, settings.get("noise", 0.0), settings.get("offset", ()))
     return build_levels(SAC, point_line.make, [hp, hp], parse(RunSettings, run or RUN, ""), hierarchy)
 
 
@@ -64,6 +64,43 @@ def test_a_reached_subgoal_stays_the_upper_levels_action():
     record = agent.collect_episode()
     np.testing.assert_allclose(record.attempts[1][0].actions[:, 0], [0.2, 0.4], atol=1e-6)
     assert record.subgoal_counts == {"level1/subgoals": 2.0, "level1/reached": 1.0}
+
+
+def test_relative_subgoals_are_offsets_from_where_they_are_proposed_and_hindsight_inverts_them():
+    agent = point_agent(offset=(0.3,))
+    bottom, top = agent.levels
+    script(bottom, explore=1.0, greedy=1.0)  # 0.2 further after each attempt of two steps
+    script(top, explore=1 / 3, greedy=1 / 3)  # a third of the offset ahead: x + 0.1, overshot by the bottom's 0.2
+    record = agent.collect_episode()
+    first, second = record.attempts[0]
+    np.testing.assert_allclose(first.desired_goals[:, 0], [0.1, 0.1], atol=1e-6)
+    np.testing.assert_allclose(second.desired_goals[:, 0], [0.3, 0.3], atol=1e-6)
+    (upper,) = record.attempts[1]
+    np.testing.assert_allclose(upper.actions[:, 0], [0.2 / 0.3, 0.2 / 0.3], atol=1e-6)  # 0.2 reached of 0.3
+
+
+def test_a_relative_subgoal_stays_in_the_goal_box_and_a_far_hindsight_action_is_clipped():
+    space = point_agent(offset=(0.3,)).space
+    np.testing.assert_allclose(space.subgoal(np.array([1.0]), np.array([0.9])), [1.0])  # 1.2 clipped to the box
+    np.testing.assert_allclose(space.subgoal(np.array([-0.5]), np.array([0.9])), [0.75])
+    np.testing.assert_allclose(space.subgoal_action(np.array([0.0]), np.array([0.9])), [-1.0])  # 0.9 away, 0.3 max
+    np.testing.assert_allclose(space.subgoal_action(np.array([0.75]), np.array([0.9])), [-0.5], atol=1e-6)
+
+
+def test_the_test_policy_proposes_relative_subgoals_from_where_each_one_starts():
+    agent = point_agent(offset=(0.3,))
+    bottom, top = agent.levels
+    script(bottom, explore=1.0, greedy=1.0)
+    script(top, explore=0.5, greedy=0.5)
+    policy = agent.test_policy()
+    env = point_line.make()
+    obs, _ = env.reset()
+    proposed = []
+    for _ in range(4):
+        action = policy(obs)
+        proposed.append(float(policy.subgoals[0][0]))
+        obs, *_ = env.step(action)
+    np.testing.assert_allclose(proposed, [0.15, 0.15, 0.35, 0.35], atol=1e-6)
 
 
 def test_subgoal_testing_acts_without_noise_below_and_penalises_a_miss_with_minus_h_and_no_bootstrap():
@@ -205,8 +242,15 @@ def test_per_level_algorithm_overrides_change_only_their_level():
          "names no level of this agent"),
         (("hierarchy.levels=2", "hierarchy.time_scales=[1]"), "hierarchy.time_scales=[1] is out of range"),
         (("hierarchy.levels=9",), "hierarchy.levels=9 is out of range"),
+        (("hierarchy.levels=2", "hierarchy.time_scales=[2]", "hierarchy.subgoal_offset=[0.0]"),
+         "hierarchy.subgoal_offset=[0.0] is out of range"),
     ],
 )
 def test_bad_hierarchy_settings_are_one_line(overrides, message):
     with pytest.raises(ConfigError, match=re.escape(message)):
         compose_spec(*TINY, *overrides)
+
+
+def test_subgoal_offsets_of_another_size_than_the_goal_are_one_line():
+    with pytest.raises(ConfigError, match=re.escape("the env's goal has 3 coordinates: give one offset per")):
+        make_agent(*TINY, "hierarchy.levels=2", "hierarchy.time_scales=[25]", "hierarchy.subgoal_offset=[0.1,0.1]")
