@@ -2,8 +2,9 @@
 
 Each (environment, configuration) pair is one Hydra multirun of ``experiment/train.py`` over the seeds
 that have no FINISHED run yet, in the MLflow experiment named after the study or among its exports
-(``experiments/results/<study>/runs/``), so an interrupted study continues where it stopped, on any machine.
-Each multirun's finished runs are exported there as it ends: commit them.
+(``experiments/results/<study>/runs/``), so a study continues where it stopped, on any machine. A run that
+was interrupted (killed, or its machine stopped) and left a checkpoint is continued from it with ``resume=``
+on the machine that holds it. Finished runs are exported there as they end: commit them.
 """
 
 import argparse
@@ -12,7 +13,7 @@ from pathlib import Path
 
 from ideas.hyperparameters import ConfigError
 from ideas.study.declaration import load_study, resolve_study_path
-from ideas.study.launch import check_parallel, multirun_command, nothing_to_run, plan, run
+from ideas.study.launch import check_parallel, jobs, nothing_to_run, run
 
 HERE = Path(__file__).resolve().parent
 
@@ -32,7 +33,8 @@ def main(argv: list[str] | None = None) -> int:
         action="append",
         default=[],
         metavar="OVERRIDE",
-        help="added to every multirun, e.g. --hydra hydra/launcher=submitit_slurm --hydra hydra.launcher.partition=gpu",
+        help="added to every multirun (not to a continued run), e.g. --hydra hydra/launcher=submitit_slurm "
+        "--hydra hydra.launcher.partition=gpu",
     )
     args = parser.parse_args(argv)
     try:
@@ -48,10 +50,10 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     exports = args.exports or HERE / "results" / study.name / "runs"
     if args.dry_run:
-        todo = plan(study, envs, args.tracking_uri, exports)
-        for env, config, seeds in todo:
-            print(" ".join(multirun_command(study, env, config, seeds, args.tracking_uri, tuple(args.hydra))))
-        if not todo:
+        todo, training = jobs(study, envs, args.tracking_uri, exports, tuple(args.hydra))
+        for line in [*training, *(" ".join(job.command) for job in todo)]:
+            print(line)
+        if not todo and not training:
             print(nothing_to_run(study, envs))
         return 0
     failures = run(study, envs, args.tracking_uri, args.parallel, args.logs, exports, tuple(args.hydra))

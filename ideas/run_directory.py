@@ -39,6 +39,19 @@ def check_present(directory: Path) -> None:
         )
 
 
+def in_use(directory: Path) -> bool:
+    """Whether a process trains in ``directory`` now (holds the lock on its ``run.lock``)."""
+    path = directory / LOCK
+    if not path.is_file():
+        return False
+    with open(path) as lock:
+        try:
+            fcntl.flock(lock, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return True
+    return False
+
+
 def claim(directory: Path, resuming: bool) -> IO[str]:
     """Lock ``directory`` for this process; keep the returned file open for as long as the run trains.
 

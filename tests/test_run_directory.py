@@ -11,7 +11,7 @@ import pytest
 from mlflow.tracking import MlflowClient
 
 from ideas.hyperparameters import ConfigError
-from ideas.run_directory import claim
+from ideas.run_directory import claim, in_use
 from tests.conftest import TINY, TRAIN, experiment_id, run_train, tracking_uri
 
 
@@ -102,3 +102,11 @@ def test_the_lock_is_exclusive_and_released_with_its_holder(tmp_path):
     (tmp_path / "checkpoint.pt").write_bytes(b"")
     with pytest.raises(ConfigError, match="already holds another run"):
         claim(tmp_path, resuming=False)
+
+
+def test_a_directory_is_in_use_exactly_while_its_lock_is_held(tmp_path):
+    assert not in_use(tmp_path)  # no run.lock at all
+    lock = claim(tmp_path, resuming=False)
+    assert in_use(tmp_path)
+    lock.close()
+    assert not in_use(tmp_path)  # the lock file stays behind, its holder is gone

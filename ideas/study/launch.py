@@ -1,16 +1,33 @@
-"""Running a study: every (environment, configuration) pair is one Hydra multirun over its unfinished seeds."""
+"""Running a study: every (environment, configuration) pair is one Hydra multirun over its seeds not yet run,
+and every interrupted run that left a checkpoint is continued where it stopped (``resume=``), so a study of
+runs longer than a working day goes on across days on one machine; finished runs are exported as they end."""
 
 from __future__ import annotations
 
 import subprocess
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
+from ideas.checkpoint import FILENAME
+from ideas.cli import hydra_quoted
 from ideas.hyperparameters import ConfigError
+from ideas.run_directory import in_use
 from ideas.study.declaration import Study, matches
-from ideas.study.records import RunRecord, export_finished
+from ideas.study.records import RunRecord, export_finished, from_mlflow
 from ideas.study.reuse import ran_with, runs_with_reused, settings
+
+INTERRUPTED = ("RUNNING", "KILLED")  # a run stopped without ending: killed, or its machine went away
+EXPORT_EVERY = 60.0  # seconds between looks for runs finished inside a multirun that still goes on
+
+
+@dataclass(frozen=True)
+class Job:
+    """One process of a study: a multirun over seeds not run yet, or the continuation of one interrupted run."""
+
+    label: str
+    command: list[str]
 
 
 def runs_of(runs: list[RunRecord], study: Study, env: str, config: str) -> dict[int, RunRecord]:
@@ -58,6 +75,41 @@ def plan(
     return todo
 
 
+def interrupted(study: Study, env: str, config: str, tracking_uri: str) -> dict[int, Path]:
+    """Seed -> run directory for the seeds of ``config`` on ``env`` whose latest run in the store was
+    interrupted (RUNNING or KILLED) and left a checkpoint there to continue from."""
+    runs = runs_of(from_mlflow(study.name, tracking_uri, statuses=INTERRUPTED), study, env, config)
+    directories = {seed: Path(run.tags.get("ideas.run_dir", "")) for seed, run in runs.items()}
+    return {seed: d for seed, d in directories.items() if d.name and (d / FILENAME).is_file()}
+
+
+def jobs(
+    study: Study, envs: list[str], tracking_uri: str, exports: Path | None = None, hydra_args: tuple[str, ...] = ()
+) -> tuple[list[Job], list[str]]:
+    """What is left to do: one job per interrupted run to continue and one multirun per (environment,
+    configuration) over its seeds never started; and a line for each interrupted run that another process is
+    training right now (left to it)."""
+    todo: list[Job] = []
+    training: list[str] = []
+    for env, config, seeds in plan(study, envs, tracking_uri, exports):
+        label = f"{env}-{config}"
+        resumable = {s: d for s, d in interrupted(study, env, config, tracking_uri).items() if s in seeds}
+        for seed, directory in resumable.items():
+            if in_use(directory):
+                training.append(f"{label} seed {seed} is training in {directory} now; left to it")
+            else:
+                todo.append(Job(f"{label}-seed{seed}", resume_command(directory)))
+        fresh = [s for s in seeds if s not in resumable]
+        if fresh:
+            todo.append(Job(label, multirun_command(study, env, config, fresh, tracking_uri, hydra_args)))
+    return todo, training
+
+
+def resume_command(directory: Path) -> list[str]:
+    """The command that continues the run in ``directory`` from its checkpoint, in its own MLflow run."""
+    return [sys.executable, "-m", "ideas.train", f"resume={hydra_quoted(str(directory))}"]
+
+
 def declared_runs(study: Study, envs: list[str]) -> int:
     """How many runs (environment × configuration × seed) the study asks for on ``envs``."""
     return sum(len(study.seeds_for(env, config)) for env in envs for config in study.configurations_for(env))
@@ -103,35 +155,39 @@ def run(
     exports: Path | None = None,
     hydra_args: tuple[str, ...] = (),
 ) -> int:
-    """Run every unfinished (environment, configuration) multirun, ``parallel`` at a time, exporting the
-    finished runs to ``exports`` as each multirun ends; returns the number of failed multiruns.
+    """Run every job of :func:`jobs`, ``parallel`` at a time, exporting the runs that finished to ``exports``
+    as each job ends and every ``EXPORT_EVERY`` seconds meanwhile; returns the number of failed jobs.
 
     Raises:
         ConfigError: ``parallel`` below 1.
     """
     check_parallel(parallel)
-    queue = plan(study, envs, tracking_uri, exports)
+    queue, training = jobs(study, envs, tracking_uri, exports, hydra_args)
+    for line in training:
+        print(line, flush=True)
     if not queue:
-        print(nothing_to_run(study, envs), flush=True)
+        if not training:
+            print(nothing_to_run(study, envs), flush=True)
         return 0
     log_dir.mkdir(parents=True, exist_ok=True)
     running: list[tuple[str, subprocess.Popen]] = []
     failures = 0
+    exported_at = time.monotonic()
     while queue or running:
         while queue and len(running) < parallel:
-            env, config, seeds = queue.pop(0)
-            label = f"{env}-{config}"
-            log = open(log_dir / f"{label}.log", "a")  # noqa: SIM115 - closed when the process ends
-            cmd = multirun_command(study, env, config, seeds, tracking_uri, hydra_args)
-            print(f"start {label} seeds {seeds}", flush=True)
-            running.append((label, subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT)))
+            job = queue.pop(0)
+            log = open(log_dir / f"{job.label}.log", "a")  # noqa: SIM115 - closed when the process ends
+            print(f"start {job.label}: {' '.join(job.command[3:])}", flush=True)
+            running.append((job.label, subprocess.Popen(job.command, stdout=log, stderr=subprocess.STDOUT)))
         time.sleep(1.0)
-        for label, proc in list(running):
-            if proc.poll() is not None:
-                running.remove((label, proc))
-                failures += proc.returncode != 0
-                print(f"done  {label} (exit {proc.returncode})", flush=True)
-                if exports is not None:
-                    written = export_finished(study.name, tracking_uri, exports)
-                    print(f"exported {len(written)} finished run(s) to {exports}", flush=True)
+        ended = [(label, proc) for label, proc in running if proc.poll() is not None]
+        for label, proc in ended:
+            running.remove((label, proc))
+            failures += proc.returncode != 0
+            print(f"done  {label} (exit {proc.returncode})", flush=True)
+        if exports is not None and (ended or time.monotonic() - exported_at >= EXPORT_EVERY):
+            exported_at = time.monotonic()
+            written = export_finished(study.name, tracking_uri, exports)
+            if ended or written:
+                print(f"exported {len(written)} finished run(s) to {exports}", flush=True)
     return failures

@@ -76,8 +76,14 @@ class RunRecord:
         )
 
 
-def from_mlflow(experiment_name: str, tracking_uri: str) -> list[RunRecord]:
-    """The FINISHED training runs (those with a ``seed`` param) of an MLflow experiment, with every metric."""
+def from_mlflow(
+    experiment_name: str,
+    tracking_uri: str,
+    statuses: tuple[str, ...] = ("FINISHED",),
+    skip: frozenset[str] = frozenset(),
+) -> list[RunRecord]:
+    """The training runs (those with a ``seed`` param) of an MLflow experiment whose status is one of
+    ``statuses``, with every metric, except the run ids in ``skip`` (already read elsewhere)."""
     if tracking_uri.startswith("sqlite:///") and not Path(tracking_uri.removeprefix("sqlite:///")).exists():
         return []  # no store here (e.g. a fresh clone): reading must not create one
     from mlflow.tracking import MlflowClient
@@ -86,12 +92,10 @@ def from_mlflow(experiment_name: str, tracking_uri: str) -> list[RunRecord]:
     experiment = client.get_experiment_by_name(experiment_name)
     if experiment is None:
         return []
-    runs = client.search_runs(
-        [experiment.experiment_id], filter_string="attributes.status = 'FINISHED'", max_results=50_000
-    )
+    runs = client.search_runs([experiment.experiment_id], max_results=50_000)
     records = []
     for run in runs:
-        if "seed" not in run.data.params:
+        if run.info.status not in statuses or "seed" not in run.data.params or run.info.run_id in skip:
             continue
         metrics = {
             key: [(m.step, m.value, m.timestamp) for m in client.get_metric_history(run.info.run_id, key)]
@@ -130,8 +134,8 @@ def write_exports(records: list[RunRecord], folder: Path) -> list[Path]:
 
 def export_finished(experiment_name: str, tracking_uri: str, folder: Path) -> list[Path]:
     """Export every finished run of the experiment in the store that ``folder`` does not hold yet."""
-    have = {p.stem for p in folder.glob("*.json")}
-    return write_exports([r for r in from_mlflow(experiment_name, tracking_uri) if r.run_id not in have], folder)
+    have = frozenset(p.stem for p in folder.glob("*.json"))
+    return write_exports(from_mlflow(experiment_name, tracking_uri, skip=have), folder)
 
 
 def study_runs(experiment_name: str, tracking_uri: str | None, exports: Path | None) -> list[RunRecord]:

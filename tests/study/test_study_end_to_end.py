@@ -1,11 +1,15 @@
 """A tiny two-configuration, one-seed study: run through Hydra multirun, continued without rerunning, reported."""
 
+import os
+import signal
 import subprocess
 import sys
 
 import yaml
 from mlflow.tracking import MlflowClient
 
+from ideas.study.declaration import load_study
+from ideas.study.launch import jobs
 from tests.conftest import ROOT
 
 TINY_STUDY = {
@@ -75,3 +79,32 @@ def test_a_study_runs_its_seeds_through_hydras_submitit_launcher(tmp_path):
     assert sorted(r.data.params["seed"] for r in runs) == ["1", "2"]
     assert all(r.info.status == "FINISHED" for r in runs)
     assert list((tmp_path / "multirun").rglob(".submitit"))  # the jobs went through submitit
+
+
+def test_an_interrupted_run_is_continued_from_its_checkpoint_in_its_own_mlflow_run_and_exported(tmp_path):
+    declaration = dict(TINY_STUDY, name="continued", environments={"FetchReach": {"n_epochs": 4, "epoch_steps": 100}},
+                       configurations={"sac": {"algorithm": "sac"}})
+    study = tmp_path / "continued.yaml"
+    study.write_text(yaml.safe_dump(declaration))
+    uri = f"sqlite:///{tmp_path / 'm.db'}"
+    (multirun,), _ = jobs(load_study(study), ["FetchReach"], uri)
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    proc = subprocess.Popen(multirun.command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            cwd=tmp_path, env=env)
+    for line in iter(proc.stdout.readline, ""):
+        if "epoch 2:" in line:  # two epochs checkpointed
+            break
+    proc.send_signal(signal.SIGKILL)  # as a machine that stops without warning
+    proc.wait()
+    client = MlflowClient(uri)
+    (killed,) = client.search_runs([client.get_experiment_by_name("continued").experiment_id])
+    assert killed.info.status == "RUNNING"
+
+    result = script(tmp_path, "run_study.py", str(study))
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert f"start FetchReach-sac-seed1: resume='{killed.data.tags['ideas.run_dir']}'" in result.stdout
+    (run,) = client.search_runs([client.get_experiment_by_name("continued").experiment_id])
+    assert run.info.run_id == killed.info.run_id and run.info.status == "FINISHED"
+    epochs = [m.value for m in client.get_metric_history(run.info.run_id, "time/epoch")]
+    assert epochs == [1.0, 2.0, 3.0, 4.0]  # continued, not started again
+    assert [p.stem for p in (tmp_path / "runs").glob("*.json")] == [run.info.run_id]
