@@ -209,7 +209,6 @@ def level_spaces(env: Any, settings: HierarchySettings) -> list[LevelSpace]:
 
     dt = float(getattr(env.unwrapped, "dt", 1.0))
     horizons = settings.horizons(env.spec.max_episode_steps)
-    settings.check_goal_size(goal_dim)
     offset = np.asarray(settings.subgoal_offset, np.float32) if settings.subgoal_offset else None
     boxes = [(env.action_space.low, env.action_space.high)]
     if settings.levels > 1:

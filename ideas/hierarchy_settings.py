@@ -48,7 +48,7 @@ class HierarchySettings:
             )
 
     def check_goal_size(self, goal_dim: int) -> None:
-        """Subgoal offsets, if given, one per coordinate of the env's goal (known once the env is made).
+        """Subgoal offsets, if given, one per coordinate of the env's goal (``goal_dim``, from its parameters).
 
         Raises:
             ConfigError: another number of offsets.

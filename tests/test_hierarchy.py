@@ -253,4 +253,4 @@ def test_bad_hierarchy_settings_are_one_line(overrides, message):
 
 def test_subgoal_offsets_of_another_size_than_the_goal_are_one_line():
     with pytest.raises(ConfigError, match=re.escape("the env's goal has 3 coordinates: give one offset per")):
-        make_agent(*TINY, "hierarchy.levels=2", "hierarchy.time_scales=[25]", "hierarchy.subgoal_offset=[0.1,0.1]")
+        compose_spec(*TINY, "hierarchy.levels=2", "hierarchy.time_scales=[25]", "hierarchy.subgoal_offset=[0.1,0.1]")
