@@ -96,10 +96,10 @@ def load_spec(cfg: dict[str, Any]) -> RunSpec:
     env_entry = registry.entry(env_name)
     env_params = parse(env_entry.Parameters, env_cfg, "env")
     _check_schedule(run, hp, env_entry.horizon(env_params))
-    hierarchy.horizons(env_entry.horizon(env_params))
+    horizons = hierarchy.horizons(env_entry.horizon(env_params))
     hierarchy.check_goal_size(env_entry.sizes(env_params).goal)
     level_hps = level_hyperparameters(declared, hp, level_overrides, hierarchy.levels)
-    check_memory(run, hp, env_entry, env_params)
+    check_memory(run, level_hps, env_entry, env_params, horizons)
     return RunSpec(run, name, plugin, hp, env_name, env_params, hierarchy, level_hps)
 
 

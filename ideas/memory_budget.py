@@ -68,14 +68,29 @@ def network_bytes(sizes: SpaceSizes, hidden: Sequence[int], n_critics: int, batc
     return FLOAT32 * (ACTOR_COPIES * actor + CRITIC_COPIES * critics + activations)
 
 
-def estimate(hp: Any, env_entry: EnvEntry, env_params: Any) -> MemoryNeed:
-    """What one worker of a run with hyperparameters ``hp`` on env ``env_entry`` needs at least.
+def penalty_bytes(capacity: int, sizes: SpaceSizes) -> int:
+    """The bytes of ``SubgoalPenalties(capacity, ...)``: a state, goal and subgoal per row (float32)."""
+    return FLOAT32 * capacity * (sizes.observation + sizes.goal + sizes.action)
 
-    A plugin without ``n_critics`` is counted with one critic.
+
+def level_sizes(sizes: SpaceSizes, index: int) -> SpaceSizes:
+    """The sizes a level learns on: the env's at the bottom; above it, a subgoal (the goal's size) as action."""
+    return sizes if index == 0 else sizes._replace(action=sizes.goal)
+
+
+def estimate(hps: Sequence[Any], env_entry: EnvEntry, env_params: Any, horizons: Sequence[int] = ()) -> MemoryNeed:
+    """What one worker needs at least for an agent whose levels (bottom-up) have hyperparameters ``hps`` and
+    ``horizons`` actions per attempt (default: one level acting for the env's whole episode); a level above the
+    bottom also keeps its subgoal penalties. A plugin without ``n_critics`` is counted with one critic.
     """
     sizes = env_entry.sizes(env_params)
-    replay = replay_bytes(hp.buffer_size, env_entry.horizon(env_params), sizes)
-    return MemoryNeed(replay, network_bytes(sizes, hp.hidden, getattr(hp, "n_critics", 1), hp.batch_size))
+    horizons = tuple(horizons) or (env_entry.horizon(env_params),)
+    replay = networks = 0
+    for index, (hp, horizon) in enumerate(zip(hps, horizons, strict=True)):
+        level = level_sizes(sizes, index)
+        replay += replay_bytes(hp.buffer_size, horizon, level) + (penalty_bytes(hp.buffer_size, level) if index else 0)
+        networks += network_bytes(level, hp.hidden, getattr(hp, "n_critics", 1), hp.batch_size)
+    return MemoryNeed(replay, networks)
 
 
 def available_memory() -> int | None:
@@ -134,45 +149,60 @@ def human(n: float) -> str:
     return f"{n:.3g} {units[power]}"
 
 
-def check_memory(run: RunSettings, hp: Any, env_entry: EnvEntry, env_params: Any) -> None:
-    """Refuse a run whose replay buffer and networks cannot fit in this machine's available memory (with
-    ``device=cuda`` the networks count against the GPU's instead).
+def check_memory(run: RunSettings, hps: Sequence[Any], env_entry: EnvEntry, env_params: Any,
+                 horizons: Sequence[int] = ()) -> None:
+    """Refuse a run whose replay buffers and networks (every level's, see :func:`estimate`) cannot fit in this
+    machine's available memory (with ``device=cuda`` the networks count against the GPU's instead).
 
     Raises:
         ConfigError: one line naming the sizes, the memory available and the setting to lower.
     """
-    need = estimate(hp, env_entry, env_params)
+    need = estimate(hps, env_entry, env_params, horizons)
     on_gpu = run.device != "cpu"
     host = MemoryNeed(need.replay, 0 if on_gpu else need.networks)
-    _refuse_beyond(host, local_workers(), available_memory(), "this machine", hp, env_entry, env_params)
+    layout = _Layout(tuple(hps), env_entry, env_params, tuple(horizons) or (env_entry.horizon(env_params),))
+    _refuse_beyond(host, local_workers(), available_memory(), "this machine", layout)
     if on_gpu:
-        _refuse_beyond(MemoryNeed(0, need.networks), 1, gpu_memory(), "the GPU", hp, env_entry, env_params)
+        _refuse_beyond(MemoryNeed(0, need.networks), 1, gpu_memory(), "the GPU", layout)
 
 
-def _refuse_beyond(
-    need: MemoryNeed, workers: int, available: int | None, where: str, hp: Any, env_entry: EnvEntry, env_params: Any
-) -> None:
+@dataclass(frozen=True)
+class _Layout:
+    """What the estimate was made of: every level's hyperparameters and horizon, the env and its parameters."""
+
+    hps: tuple[Any, ...]
+    env_entry: EnvEntry
+    env_params: Any
+    horizons: tuple[int, ...]
+
+
+def _refuse_beyond(need: MemoryNeed, workers: int, available: int | None, where: str, layout: _Layout) -> None:
     if available is None or workers * need.total <= available:
         return
     named = (("replay buffer", need.replay), ("networks", need.networks))
     parts = ", ".join(f"{name} {human(size)}" for name, size in named if size)
     each = f" for each of {workers} workers on this machine" if workers > 1 else ""
-    key, fix = _culprit(need, available // workers, hp, env_entry, env_params)
+    key, fix = _culprit(need, available // workers, layout)
     raise ConfigError(
         f"{key} needs at least {human(workers * need.total)} of memory ({parts}{each}), but {where} has "
         f"{human(available)} available; {fix}"
     )
 
 
-def _culprit(need: MemoryNeed, budget: int, hp: Any, env_entry: EnvEntry, env_params: Any) -> tuple[str, str]:
-    """The setting behind the larger part, and how to lower it: for the buffer, to the largest size that fits
-    ``budget`` bytes beside the networks."""
+def _culprit(need: MemoryNeed, budget: int, layout: _Layout) -> tuple[str, str]:
+    """The setting behind the larger part, and how to lower it: for the buffers, to the largest size (in whole
+    bottom-level episodes) that fits ``budget`` bytes beside the networks."""
+    bottom = layout.hps[0]
     if need.networks >= need.replay:
-        return f"algorithm.hidden={list(hp.hidden)}", "use narrower layers"
-    key = f"algorithm.buffer_size={hp.buffer_size}"
-    horizon = env_entry.horizon(env_params)
-    per_episode = replay_bytes(horizon, horizon, env_entry.sizes(env_params))
-    fits = max(0, budget - need.networks) // per_episode * horizon
+        return f"algorithm.hidden={list(bottom.hidden)}", "use narrower layers"
+    key = f"algorithm.buffer_size={bottom.buffer_size}"
+    sizes = layout.env_entry.sizes(layout.env_params)
+    per_transition = 0.0  # bytes per unit of buffer_size, every level's buffer together
+    for index, horizon in enumerate(layout.horizons):
+        level = level_sizes(sizes, index)
+        per_transition += replay_bytes(horizon, horizon, level) / horizon + (penalty_bytes(1, level) if index else 0)
+    episode = layout.horizons[0]
+    fits = int(max(0, budget - need.networks) // (per_transition * episode)) * episode
     if fits == 0:
         return key, "not even one episode fits: free memory first"
     return key, f"lower it to {fits} or less"

@@ -11,6 +11,7 @@ from ideas.her import HerReplayBuffer
 from ideas.hyperparameters import ConfigError
 from ideas.memory_budget import check_memory, estimate, mlp_parameters, network_bytes, replay_bytes
 from ideas.networks import CriticEnsemble, SquashedGaussianActor
+from ideas.runner import build_agent
 from tests.conftest import compose_spec, run_train
 
 GIB = 2**30
@@ -55,7 +56,7 @@ def test_network_parameters_are_those_of_the_actor_and_critics():
 @pytest.mark.parametrize("env", ["FetchReach", "BlockStack", "AntReach"])
 def test_every_default_run_needs_well_under_a_gibibyte(env):
     spec = compose_spec(f"env={env}")
-    need = estimate(spec.algorithm_hp, ENVS[env], spec.env_params)
+    need = estimate(spec.level_hps, ENVS[env], spec.env_params)
     assert 10 * 2**20 < need.total < GIB
 
 
@@ -89,7 +90,7 @@ def test_with_cuda_the_networks_count_against_the_gpu(machine, monkeypatch):
     spec = compose_spec("algorithm.hidden=[10000,10000]")  # 5.3 GiB of networks: fit the host, not a 1 GiB GPU
     on_gpu = dataclasses.replace(spec.run, device="cuda")
     with pytest.raises(ConfigError, match=r"^algorithm\.hidden=\[10000, 10000\] needs at least .*, but the GPU has 1"):
-        check_memory(on_gpu, spec.algorithm_hp, ENVS[spec.env_name], spec.env_params)
+        check_memory(on_gpu, spec.level_hps, ENVS[spec.env_name], spec.env_params)
 
 
 def test_available_memory_is_meminfo_capped_by_the_cgroup_limit(tmp_path, monkeypatch):
@@ -112,3 +113,30 @@ def test_the_command_line_refuses_in_one_line_and_leaves_nothing(tmp_path):
     assert len(errors) == 1 and errors[0].startswith("error: algorithm.buffer_size=1000000000000 needs"), result.stderr
     assert "Traceback" not in result.stderr
     assert not (tmp_path / "out").exists() and not (tmp_path / "mlflow.db").exists()
+
+
+def test_a_hierarchys_estimate_is_what_every_level_allocates():
+    levels = ("hierarchy.levels=2", "hierarchy.time_scales=[10]", "algorithm.buffer_size=1000", "algorithm.hidden=[8]")
+    spec = compose_spec(*levels)
+    agent = build_agent(spec)
+    allocated = 0
+    for level in agent.levels:
+        replay = level.replay
+        allocated += replay.buffer.nbytes + replay.buffer.energy.nbytes
+        if replay.penalties is not None:
+            allocated += sum(a.nbytes for a in (replay.penalties.observations, replay.penalties.goals,
+                                                replay.penalties.actions))
+    need = estimate(spec.level_hps, ENVS[spec.env_name], spec.env_params, spec.hierarchy.horizons(50))
+    assert need.replay == allocated
+    flat = estimate(spec.level_hps[:1], ENVS[spec.env_name], spec.env_params)
+    assert need.networks > flat.networks and need.replay > 1.5 * flat.replay  # the upper level is counted too
+
+
+def test_a_hierarchys_buffer_beyond_the_memory_is_refused_with_a_size_that_fits(machine):
+    levels = ("hierarchy.levels=2", "hierarchy.time_scales=[10]")
+    with pytest.raises(ConfigError) as refused:
+        compose_spec(HUGE_BUFFER, *levels)
+    fits = int(str(refused.value).rsplit("lower it to ", 1)[1].split()[0])
+    compose_spec(f"algorithm.buffer_size={fits}", *levels)
+    with pytest.raises(ConfigError, match="needs at least"):
+        compose_spec(f"algorithm.buffer_size={fits + 1000}", *levels)
