@@ -143,12 +143,13 @@ def _unflatten_into(flat: Any, tensors: list[Any]) -> None:
         offset += n
 
 
-def abort_on_error(exc: BaseException) -> None:
-    """Print this rank's traceback and abort the whole MPI job, so no other rank waits forever."""
+def abort_on_error(exc: BaseException, code: int = 1) -> None:
+    """Print this rank's traceback and abort the whole MPI job with exit ``code``, so no other rank waits
+    forever."""
     comm = _comm()
     if comm is None or comm.Get_size() == 1:
         return
     sys.stderr.write(f"[rank {comm.Get_rank()}] " + "".join(traceback.format_exception(exc)))
     sys.stderr.flush()
     time.sleep(ABORT_GRACE_SECONDS)  # let the launcher forward this output before Abort kills every process
-    comm.Abort(1)
+    comm.Abort(code)

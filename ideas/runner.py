@@ -237,16 +237,36 @@ class TrainingRun:
     def stopped(self, exc: CheckpointWriteError | RunDirectoryGone | TrainingDiverged) -> int:
         """A run that cannot go on: one line (rank 0), the reason as a tag, its exit code."""
         if isinstance(exc, TrainingDiverged):
-            message, code = f"{exc}; the last good checkpoint is {self.checkpoint_path}", EXIT_DIVERGED
+            message, code = f"{exc}; {self.last_good_checkpoint()}", EXIT_DIVERGED
         elif isinstance(exc, RunDirectoryGone):
             message, code = str(exc), EXIT_WRITE_FAILED
         else:
             message = f"{exc.strerror}; free space or fix the folder, then resume={self.output_dir}"
             code = EXIT_WRITE_FAILED
+        if self.agent.world_size > 1:
+            self.abort_job(exc, f"error: [rank {mpi.rank()}] {message}", code)
         if mpi.is_root():
             print(f"error: {message}", file=sys.stderr)
         self.tracker.set_tag("ideas.failure", f"rank {mpi.rank()}: {failure_reason(exc)}")
         return code
+
+    def last_good_checkpoint(self) -> str:
+        """Where a diverged run can be continued from, if anywhere."""
+        if self.checkpoint_path.exists():
+            return f"the last good checkpoint is {self.checkpoint_path}"
+        return "no checkpoint was written before it (it diverged in its first epoch): start the run again"
+
+    def abort_job(self, exc: BaseException, line: str, code: int) -> None:
+        """Under MPI, a rank that cannot go on fails the run and stops every rank with ``code``: the others may
+        not have met the same condition and would wait forever in their next collective."""
+        print(line, file=sys.stderr, flush=True)
+        reason = f"rank {mpi.rank()}: {failure_reason(exc)}"
+        if mpi.is_root():
+            self.tracker.set_tag("ideas.failure", reason)
+            self.tracker.end("FAILED")
+        elif self.run_id is not None:
+            mark_run_failed(self.spec.run.mlflow.tracking_uri, self.run_id, reason)
+        mpi.abort_on_error(exc, code)
 
     def crashed(self, exc: Exception) -> None:
         """Record an unexpected exception on the run (from any rank); under MPI abort the whole job."""

@@ -196,6 +196,20 @@ def test_nan_loss_stops_with_the_epoch_and_keeps_the_last_good_checkpoint(tmp_pa
     assert TrainingCheckpoint.load(tmp_path / "out" / "checkpoint.pt").training["loop"]["epoch"] == 1
 
 
+def test_a_run_diverging_before_its_first_checkpoint_says_there_is_none(tmp_path):
+    plugin = "algorithm.plugin=tests.mpi_programs.failing_plugin:NanInFirstEpoch"
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    cmd = [sys.executable, str(TRAIN), plugin, *RUN, f"mlflow.tracking_uri={tracking_uri(tmp_path)}",
+           f"hydra.run.dir={tmp_path / 'out'}"]
+    result = subprocess.run(cmd, capture_output=True, text=True, timeout=300, cwd=tmp_path, env=env)
+    assert result.returncode == 3
+    errors = [line for line in result.stderr.splitlines() if line.startswith("error:")]
+    assert errors == ["error: training diverged in epoch 1: train/critic_loss is not finite; no checkpoint was "
+                      "written before it (it diverged in its first epoch): start the run again"]
+    assert not (tmp_path / "out" / "checkpoint.pt").exists()
+    assert only_run(tmp_path).info.status == "FAILED"
+
+
 def test_a_full_disk_is_reported_as_such_and_keeps_the_previous_checkpoint(tmp_path, monkeypatch):
     path = tmp_path / "checkpoint.pt"
     at_epoch(1).save(path)

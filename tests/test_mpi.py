@@ -87,3 +87,16 @@ def test_a_failing_rank_stops_the_job_and_fails_the_run(tmp_path):
     # the failing rank names itself and the exception in the run, whatever the launcher did with stderr
     assert run.data.tags["ideas.failure"] == "rank 1: RuntimeError: injected failure on rank 1"
     assert "injected failure on rank 1" in result.stderr
+
+
+def test_a_rank_whose_simulation_diverges_stops_every_rank_with_exit_3(tmp_path):
+    """Rank 1 alone meets a non-finite simulation: the job stops with the divergence's exit code instead of
+    rank 0 waiting forever in its next collective."""
+    plugin = "algorithm.plugin=tests.mpi_programs.failing_plugin:EnvDivergesOnRankOne"
+    result = mpiexec(tmp_path, 2, *train_args(tmp_path, plugin, "n_epochs=50"), timeout=300)
+    assert result.returncode == 3, result.stderr
+    assert "error: [rank 1] the simulation of rank 1 is not finite" in result.stderr
+    client = MlflowClient(tracking_uri(tmp_path))
+    (run,) = client.search_runs(experiment_ids=[experiment_id(tmp_path)])
+    assert run.info.status == "FAILED"
+    assert run.data.tags["ideas.failure"].startswith("rank 1: EnvDiverged")

@@ -4,6 +4,7 @@ import torch
 
 from ideas.algorithms.sac import SAC
 from ideas.framework import Batch
+from ideas.wrappers.finite_check import EnvDiverged
 
 
 class FailOnRankOne(SAC):
@@ -33,3 +34,24 @@ class NanInSecondEpoch(SAC):
         if self.loop.epoch >= 1:
             metrics["critic_loss"] = torch.tensor(float("nan"))
         return metrics
+
+
+class NanInFirstEpoch(SAC):
+    """SAC whose critic loss is NaN from the first update: it diverges before any checkpoint."""
+
+    def train(self, batch: Batch) -> dict[str, torch.Tensor]:
+        metrics = super().train(batch)
+        metrics["critic_loss"] = torch.tensor(float("nan"))
+        return metrics
+
+
+class EnvDivergesOnRankOne(SAC):
+    """SAC whose rank 1 meets a non-finite simulation at its fifth update, while rank 0 trains on."""
+
+    updates = 0
+
+    def train(self, batch: Batch) -> dict[str, torch.Tensor]:
+        self.updates += 1
+        if self.rank == 1 and self.updates == 5:
+            raise EnvDiverged("the simulation of rank 1 is not finite")
+        return super().train(batch)
