@@ -226,10 +226,11 @@ FLAT_RUN_PARAMS = {"hierarchy.levels": "1"}
 
 def matches(params: dict[str, str], overrides: dict[str, Any]) -> bool:
     """Whether an MLflow run's params agree with ``overrides`` (group choices compare with ``<group>.name``; a
-    run without ``hierarchy.*`` params was a flat agent)."""
+    key added with ``+``, such as ``+hierarchy.algorithm.level1.lam``, is logged without it; a run without
+    ``hierarchy.*`` params was a flat agent)."""
     params = FLAT_RUN_PARAMS | params
     for key, value in overrides.items():
-        param_key = f"{key}.name" if key in ("algorithm", "env") else key
+        param_key = f"{key}.name" if key in ("algorithm", "env") else key.removeprefix("+")
         if param_key not in params or not _same(params[param_key], value):
             return False
     return True

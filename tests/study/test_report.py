@@ -168,6 +168,13 @@ def test_a_run_without_hierarchy_params_was_a_flat_agent():
     assert not matches(two, {"hierarchy.levels": 1})
 
 
+def test_a_per_level_override_matches_the_param_it_is_logged_as():
+    params = {"algorithm.name": "sac", "hierarchy.levels": "2", "hierarchy.algorithm.level1.updates_per_step": "5.0"}
+    assert matches(params, {"+hierarchy.algorithm.level1.updates_per_step": 5})
+    assert not matches(params, {"+hierarchy.algorithm.level1.updates_per_step": 2.5})
+    assert not matches({"algorithm.name": "sac"}, {"+hierarchy.algorithm.level1.updates_per_step": 5})
+
+
 def test_declared_study_of_the_paper_loads():
     study = load_study(Path(__file__).resolve().parents[2] / "experiments" / "curious_sac.yaml")
     assert len(study.seeds) >= 5
