@@ -12,6 +12,11 @@
 #     difference with its 95 % bootstrap interval and the exact Mann-Whitney test), and the curious hierarchy:
 #     `variance_sac-levels2` against `sac-levels2` on seeds 1-5 each (sac-levels2's seeds 1-3 count for both).
 # Seeds of different configurations are not paired.
+# Revision pending, before any run of this study is exported: `sac-levels2` (subgoals anywhere in the goal box)
+# scored 0.00 at every evaluation of AntReach seed 1 to 80,000 env steps (killed there, not exported), and the
+# hierarchy's settings (relative subgoals, `hierarchy.subgoal_offset`; the upper level's update rate) are being
+# developed on AntReach seed 1 (docs/tuning.md, "Agents of two levels"). The configurations will be revised
+# here, committed before their runs, and judged on seeds they were not developed on (AntReach seeds 2-4).
 name: hierarchy
 seeds: [1, 2, 3]
 threshold: 0.8
