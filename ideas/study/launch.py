@@ -10,10 +10,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from ideas.checkpoint import FILENAME
 from ideas.cli import hydra_quoted
 from ideas.hyperparameters import ConfigError
-from ideas.run_directory import in_use
 from ideas.study.declaration import Study, matches
 from ideas.study.records import RunRecord, export_finished, from_mlflow
 from ideas.study.reuse import ran_with, runs_with_reused, settings
@@ -78,6 +76,8 @@ def plan(
 def interrupted(study: Study, env: str, config: str, tracking_uri: str) -> dict[int, Path]:
     """Seed -> run directory for the seeds of ``config`` on ``env`` whose latest run in the store was
     interrupted (RUNNING or KILLED) and left a checkpoint there to continue from."""
+    from ideas.checkpoint import FILENAME  # torch, imported only where runs are launched (not by the report)
+
     runs = runs_of(from_mlflow(study.name, tracking_uri, statuses=INTERRUPTED), study, env, config)
     directories = {seed: Path(run.tags.get("ideas.run_dir", "")) for seed, run in runs.items()}
     return {seed: d for seed, d in directories.items() if d.name and (d / FILENAME).is_file()}
@@ -89,6 +89,8 @@ def jobs(
     """What is left to do: one job per interrupted run to continue and one multirun per (environment,
     configuration) over its seeds never started; and a line for each interrupted run that another process is
     training right now (left to it)."""
+    from ideas.run_directory import in_use
+
     todo: list[Job] = []
     training: list[str] = []
     for env, config, seeds in plan(study, envs, tracking_uri, exports):
