@@ -157,10 +157,10 @@ def check_memory(run: RunSettings, hps: Sequence[Any], env_entry: EnvEntry, env_
     Raises:
         ConfigError: one line naming the sizes, the memory available and the setting to lower.
     """
-    need = estimate(hps, env_entry, env_params, horizons)
+    layout = _Layout(tuple(hps), env_entry, env_params, tuple(horizons) or (env_entry.horizon(env_params),))
+    need = estimate(layout.hps, env_entry, env_params, layout.horizons)
     on_gpu = run.device != "cpu"
     host = MemoryNeed(need.replay, 0 if on_gpu else need.networks)
-    layout = _Layout(tuple(hps), env_entry, env_params, tuple(horizons) or (env_entry.horizon(env_params),))
     _refuse_beyond(host, local_workers(), available_memory(), "this machine", layout)
     if on_gpu:
         _refuse_beyond(MemoryNeed(0, need.networks), 1, gpu_memory(), "the GPU", layout)

@@ -260,21 +260,22 @@ class TrainingRun:
         """Under MPI, a rank that cannot go on fails the run and stops every rank with ``code``: the others may
         not have met the same condition and would wait forever in their next collective."""
         print(line, file=sys.stderr, flush=True)
+        self.record_failure(exc)
+        self.tracker.end("FAILED")
+        mpi.abort_on_error(exc, code)
+
+    def record_failure(self, exc: BaseException) -> None:
+        """Name the failing rank and its exception on the run: rank 0 through its tracker, another rank in the
+        store directly."""
         reason = f"rank {mpi.rank()}: {failure_reason(exc)}"
         if mpi.is_root():
             self.tracker.set_tag("ideas.failure", reason)
-            self.tracker.end("FAILED")
         elif self.run_id is not None:
             mark_run_failed(self.spec.run.mlflow.tracking_uri, self.run_id, reason)
-        mpi.abort_on_error(exc, code)
 
     def crashed(self, exc: Exception) -> None:
         """Record an unexpected exception on the run (from any rank); under MPI abort the whole job."""
-        reason = f"rank {mpi.rank()}: {failure_reason(exc)}"
-        if mpi.is_root():
-            self.tracker.set_tag("ideas.failure", reason)
-        elif self.run_id is not None:
-            mark_run_failed(self.spec.run.mlflow.tracking_uri, self.run_id, reason)
+        self.record_failure(exc)
         if self.agent.world_size > 1:
             self.tracker.end("FAILED")
             mpi.abort_on_error(exc)

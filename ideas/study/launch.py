@@ -73,12 +73,12 @@ def plan(
     return todo
 
 
-def interrupted(study: Study, env: str, config: str, tracking_uri: str) -> dict[int, Path]:
-    """Seed -> run directory for the seeds of ``config`` on ``env`` whose latest run in the store was
-    interrupted (RUNNING or KILLED) and left a checkpoint there to continue from."""
+def interrupted(stopped: list[RunRecord], study: Study, env: str, config: str) -> dict[int, Path]:
+    """Seed -> run directory for the seeds of ``config`` on ``env`` whose latest run among ``stopped`` (the
+    store's RUNNING or KILLED runs) left a checkpoint there to continue from."""
     from ideas.checkpoint import FILENAME  # torch, imported only where runs are launched (not by the report)
 
-    runs = runs_of(from_mlflow(study.name, tracking_uri, statuses=INTERRUPTED), study, env, config)
+    runs = runs_of(stopped, study, env, config)
     directories = {seed: Path(run.tags.get("ideas.run_dir", "")) for seed, run in runs.items()}
     return {seed: d for seed, d in directories.items() if d.name and (d / FILENAME).is_file()}
 
@@ -93,9 +93,11 @@ def jobs(
 
     todo: list[Job] = []
     training: list[str] = []
-    for env, config, seeds in plan(study, envs, tracking_uri, exports):
+    todo_plan = plan(study, envs, tracking_uri, exports)
+    stopped = from_mlflow(study.name, tracking_uri, statuses=INTERRUPTED) if todo_plan else []
+    for env, config, seeds in todo_plan:
         label = f"{env}-{config}"
-        resumable = {s: d for s, d in interrupted(study, env, config, tracking_uri).items() if s in seeds}
+        resumable = {s: d for s, d in interrupted(stopped, study, env, config).items() if s in seeds}
         for seed, directory in resumable.items():
             if in_use(directory):
                 training.append(f"{label} seed {seed} is training in {directory} now; left to it")
