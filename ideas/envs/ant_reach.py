@@ -35,7 +35,9 @@ from ideas.hyperparameters import parse
 MODEL = Path(__file__).resolve().parent / "assets" / "ant_reach.xml"
 GOAL_Z = (0.45, 0.55)
 ARENA = 7.5  # the inner faces of ant_reach.xml's walls stand at ±ARENA m
-TORSO_Z = (0.3, 1.0)  # torso heights a goal or subgoal may ask for: lower is lying, higher is a jump
+# Torso heights a subgoal may ask for: the goals' lowest (a standing ant rests at 0.5) up to the highest start (the
+# torso is dropped from 0.6 ± 0.1). Lower asks the ant to crouch or lie, from where it may not get up.
+TORSO_Z = (GOAL_Z[0], 0.7)
 
 
 def torso_up(observation: np.ndarray) -> float:
@@ -96,7 +98,8 @@ class AntGoalEnv(MujocoEnv):
         return obs, reward, False, False, {"is_success": success}
 
     def goal_space_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """(low, high) of the goals the torso can achieve: x, y inside the arena's walls, z in ``TORSO_Z``."""
+        """(low, high) of the subgoal box: x, y inside the arena's walls, z the heights of a standing ant
+        (``TORSO_Z``)."""
         return np.array([-ARENA, -ARENA, TORSO_Z[0]]), np.array([ARENA, ARENA, TORSO_Z[1]])
 
     def _start_at(self, start: np.ndarray) -> dict[str, np.ndarray]:

@@ -228,11 +228,11 @@ def test_the_constructor_defaults_are_the_declared_parameters_and_bad_ones_are_r
         compose_spec("env=AntFourRooms", "env.door_width=0.5")
 
 
-def test_the_goal_space_is_the_arena_and_the_torso_heights():
+def test_the_goal_space_is_the_arena_and_the_heights_of_a_standing_ant():
     """The box a level above the bottom proposes subgoals in (that it holds the goals: test_env_contract.py)."""
     low, high = AntFourRoomsEnv().goal_space_bounds()
-    np.testing.assert_array_equal(low, [-ARENA, -ARENA, 0.3])
-    np.testing.assert_array_equal(high, [ARENA, ARENA, 1.0])
+    np.testing.assert_array_equal(low, [-ARENA, -ARENA, 0.45])
+    np.testing.assert_array_equal(high, [ARENA, ARENA, 0.7])
 
 
 EPISODE = ENVS["AntFourRooms"].Parameters().max_episode_steps
