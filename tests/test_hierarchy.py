@@ -169,7 +169,7 @@ def test_every_level_of_a_hierarchy_bounds_its_target_to_minus_h_zero():
     torch.testing.assert_close(clipped, torch.tensor([-2.0, -1.0, 0.0]))
 
 
-def test_a_two_level_agent_learns_every_level_and_logs_per_level_metrics():
+def test_a_two_level_agent_updates_every_level_and_logs_per_level_metrics():
     agent = point_agent(test_rate=0.3, noise=0.1)
     history = agent.learn()
     metrics = history[-1]

@@ -1,8 +1,12 @@
 """End-to-end learning on FetchReach with the default hyperparameters: 5 epochs of 1,000 env steps, seeds 1-3.
 
-The six runs (sac, and variance_sac: two critics, eq. 11, λ 0.2; three seeds each) share one pool of two processes (one
-torch thread each, one per core); each check is the final epoch's test success rate (deterministic policy,
-``is_success`` at the final step) read back from MLflow.
+The nine runs (sac; variance_sac: two critics, eq. 11, λ 0.2; and sac at two levels, HAC subgoals of 10 steps;
+three seeds each) share one pool of two processes (one torch thread each, one per core); each check is the final
+epoch's test success rate (deterministic policy, ``is_success`` at the final step) read back from MLflow.
+
+The flat agents must reach 0.9 on every seed. The two-level agent is slower on a task it does not need levels
+for (seeds 1-3 ended at 0.8, 0.6 and 0.8 when the check was written) and must reach 0.5 on every seed: the
+upper level places subgoals the lower one reaches on the way to the goal in half the test episodes or more.
 """
 
 import os
@@ -21,11 +25,19 @@ PARALLEL = 2
 CONFIGURATIONS = {
     "sac": ("algorithm=sac",),
     "variance_sac": ("algorithm=variance_sac",),
+    "sac-levels2": ("algorithm=sac", "hierarchy.levels=2", "hierarchy.time_scales=[10]"),
 }
+THRESHOLDS = {"sac": 0.9, "variance_sac": 0.9, "sac-levels2": 0.5}
+
+
+def configuration(params: dict[str, str]) -> str:
+    """The name in CONFIGURATIONS of the run whose MLflow params are ``params``."""
+    levels = params.get("hierarchy.levels")
+    return params["algorithm.name"] + (f"-levels{levels}" if levels else "")
 
 
 def run_pool(folder: Path) -> dict[tuple[str, int], float]:
-    """(algorithm, seed) -> final test success of ``train.py n_epochs=5 epoch_steps=1000`` for every pair."""
+    """(configuration, seed) -> final test success of ``train.py n_epochs=5 epoch_steps=1000`` for every pair."""
     pending = [(name, seed) for name in CONFIGURATIONS for seed in SEEDS]
     running: list[tuple[Path, subprocess.Popen]] = []
     env = dict(os.environ, PYTHONUNBUFFERED="1")
@@ -51,7 +63,7 @@ def run_pool(folder: Path) -> dict[tuple[str, int], float]:
         assert proc.wait(timeout=1200) == 0, log_path.read_text()[-3000:]
     runs = MlflowClient(tracking_uri(folder)).search_runs(experiment_ids=[experiment_id(folder)])
     return {
-        (r.data.params["algorithm.name"], int(r.data.params["seed"])): r.data.metrics["test/success_rate"] for r in runs
+        (configuration(r.data.params), int(r.data.params["seed"])): r.data.metrics["test/success_rate"] for r in runs
     }
 
 
@@ -60,7 +72,7 @@ def final_success(tmp_path_factory):
     return run_pool(tmp_path_factory.mktemp("learning"))
 
 
-@pytest.mark.parametrize("algorithm", sorted(CONFIGURATIONS))
-def test_learns_fetch_reach_on_every_seed(final_success, algorithm):
-    rates = {seed: final_success[(algorithm, seed)] for seed in SEEDS}
-    assert all(rate >= 0.9 for rate in rates.values()), rates
+@pytest.mark.parametrize("name", sorted(CONFIGURATIONS))
+def test_learns_fetch_reach_on_every_seed(final_success, name):
+    rates = {seed: final_success[(name, seed)] for seed in SEEDS}
+    assert all(rate >= THRESHOLDS[name] for rate in rates.values()), rates
