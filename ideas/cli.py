@@ -297,8 +297,8 @@ def help_text(argv: list[str], config_dir: Path) -> str:
             *rows(spec.algorithm_hp, "algorithm"),
             *rows(spec.env_params, "env"),
             *rows(spec.hierarchy, "hierarchy"),
-            "  +hierarchy.algorithm.level<i>.<key>=<value>  one level's algorithm key (level0: the bottom); "
-            "algorithm.* applies to every level otherwise",
+            "  +hierarchy.algorithm.level<i>.<key>=<value>  one level's algorithm key (level0: the bottom; no + for "
+            "a key the env's config brings); algorithm.* applies to every level otherwise",
             "",
             "Hydra: --cfg job prints the composed config, -m key=a,b sweeps, --hydra-help shows Hydra's own flags.",
         ]

@@ -214,8 +214,16 @@ def composed(cmd: CommandLine, config_dir: Path) -> dict[str, Any]:
 
 
 def composition_message(first: str, overrides: list[str], config_dir: Path) -> str:
-    """One line for Hydra's refusal ``first`` of an override: a resumed run's locked keys, a key of another
-    group option (``algorithm.lam`` is a key of ``algorithm=variance_sac``), or an unknown key."""
+    """One line for Hydra's refusal ``first`` of an override: ``+key`` for a key already set, a resumed run's
+    locked keys, a key of another group option (``algorithm.lam`` is a key of ``algorithm=variance_sac``), or an
+    unknown key."""
+    present = re.search(r"An item is already at '([^']+)'", first)
+    if present:
+        key = present.group(1)
+        return (
+            f"+{key}: the key is already set (by the env's or the algorithm's config); "
+            f"give it without the leading +: {key}=<value>"
+        )
     match = re.search(r"override '([^']+)'", first)
     key = match.group(1) if match else None
     if key and any(o.startswith("resume=") for o in overrides):

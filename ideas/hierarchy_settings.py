@@ -84,22 +84,27 @@ def parse_hierarchy(values: Mapping[str, Any]) -> tuple[HierarchySettings, dict[
     """The ``hierarchy`` group: its settings and the per-level ``algorithm`` overrides, level -> {key: value}.
 
     Per-level overrides are written ``+hierarchy.algorithm.level<i>.<key>=<value>`` (``level0`` is the bottom);
-    every other level keeps the ``algorithm.*`` values.
+    every other level keeps the ``algorithm.*`` values. A flat agent sets aside the time scales, the subgoal
+    offsets and the overrides of levels above the bottom, which an env's config may bring for its levels
+    (``env=AntFourRooms``).
 
     Raises:
         ConfigError: a bad setting, or an override of a level the agent does not have.
     """
     values = dict(values)
     overrides = values.pop("algorithm", None) or {}
-    if not values.get("time_scales") or values.get("levels", 1) == 1:
-        # An empty list, or a flat agent: no level above the bottom (an env's config may bring time scales for
-        # its levels, which `hierarchy.levels=1` alone then sets aside).
+    flat = values.get("levels", 1) == 1
+    # An empty list, or a flat agent: no level above the bottom (an env's config may bring time scales and subgoal
+    # offsets for its levels, which `hierarchy.levels=1` alone then sets aside).
+    if flat or not values.get("time_scales"):
         values.pop("time_scales", None)
-    if not values.get("subgoal_offset"):
+    if flat or not values.get("subgoal_offset"):
         values.pop("subgoal_offset", None)  # an empty list: subgoals anywhere in the goal box
     settings = parse(HierarchySettings, values, "hierarchy")
     if not isinstance(overrides, Mapping):
         raise ConfigError(f"hierarchy.algorithm must map level<i> to algorithm keys, e.g. {EXAMPLE}")
+    if flat:
+        overrides = {name: keys for name, keys in overrides.items() if not _names_upper_level(str(name))}
     per_level: dict[int, dict[str, Any]] = {}
     for name, keys in overrides.items():
         index = _level_index(str(name), settings.levels)
@@ -128,3 +133,8 @@ def _level_index(name: str, levels: int) -> int:
         known = ", ".join(f"level{i}" for i in range(levels))
         raise ConfigError(f"hierarchy.algorithm.{name} names no level of this agent; its levels are {known}")
     return int(digits)
+
+
+def _names_upper_level(name: str) -> bool:
+    digits = name.removeprefix("level")
+    return name.startswith("level") and digits.isdigit() and 0 < int(digits) < MAX_LEVELS

@@ -84,6 +84,11 @@ BAD_INPUT = [
     ("hydra.job.chdir=true", "error: hydra.job.chdir=true is not supported"),
     ("algorithm.lam=0.1", "error: algorithm.lam is a key of algorithm=variance_sac, not of the algorithm chosen"),
     ("env.n_blocks=2", "error: env.n_blocks is a key of env=BlockStack, not of the env chosen; add env=BlockStack"),
+    (
+        "env=AntFourRooms +hierarchy.algorithm.level1.updates_per_step=2",
+        "error: +hierarchy.algorithm.level1.updates_per_step: the key is already set (by the env's or the algorithm's "
+        "config); give it without the leading +: hierarchy.algorithm.level1.updates_per_step=<value>",
+    ),
 ]
 
 

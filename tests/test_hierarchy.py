@@ -218,9 +218,19 @@ def test_a_flat_agents_episode_is_the_plain_goal_env_loop():
 
 
 def test_ant_four_rooms_brings_two_levels_and_levels_1_trains_it_flat():
-    assert compose_spec("env=AntFourRooms").hierarchy == HierarchySettings(2, (25,))
+    spec = compose_spec("env=AntFourRooms")
+    assert spec.hierarchy == HierarchySettings(2, (25,), subgoal_offset=(1.5, 1.5, 0.25))
+    assert [hp.updates_per_step for hp in spec.level_hps] == [0.5, 5.0]
     flat = compose_spec("env=AntFourRooms", "hierarchy.levels=1")
     assert flat.hierarchy == HierarchySettings() and len(flat.level_hps) == 1
+    assert not any(key.startswith("hierarchy.") for key in flat.params(1))
+
+
+def test_a_flat_agent_sets_aside_upper_level_settings_but_not_a_bad_level_name():
+    flat = compose_spec(*TINY, "hierarchy.time_scales=[5]", "+hierarchy.algorithm.level1.lam=0.1")
+    assert flat.hierarchy == HierarchySettings() and len(flat.level_hps) == 1
+    with pytest.raises(ConfigError, match=re.escape("hierarchy.algorithm.top names no level of this agent")):
+        compose_spec(*TINY, "+hierarchy.algorithm.top.lam=0.1")
 
 
 def test_per_level_algorithm_overrides_change_only_their_level():

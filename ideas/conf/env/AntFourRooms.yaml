@@ -20,3 +20,5 @@ algorithm:
 hierarchy:                  # the task levels are for (HAC's Ant Four Rooms); hierarchy.levels=1 trains it flat
   levels: 2
   time_scales: [25]         # 20 subgoals of 25 steps; a scripted trot covers 2-3 m in 13-19 steps
+  subgoal_offset: [1.5, 1.5, 0.25]                # AntReach's, for the same ant and time scale
+  algorithm: {level1: {updates_per_step: 5}}     # AntReach's: 100 upper-level updates per episode

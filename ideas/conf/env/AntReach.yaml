@@ -19,3 +19,9 @@ algorithm:
   gamma: 0.98               # a goal 8-17 m away is ~80-170 steps of walking: 0.95^80 = 0.017, 0.98^80 = 0.20
   batch_size: 512
   updates_per_step: 0.5     # 256 samples per env step, as BlockStack
+hierarchy:                  # for hierarchy.levels=2 hierarchy.time_scales=[25]; a flat agent (the default) sets them aside
+  subgoal_offset: [1.5, 1.5, 0.25]  # at levels >= 2: a subgoal within 1.5 m (x, y), 0.25 m (z) of the torso, what a
+                                    # lower level learns to walk in 25 steps (docs/tuning.md, "Agents of two levels")
+  algorithm:
+    level1:
+      updates_per_step: 5   # per subgoal: 100 updates per episode for the upper level's 20 transitions (0.5 gave 10)
