@@ -2,11 +2,14 @@
 
     python benchmarks/hierarchy_speed.py [--env AntReach] [--time-scale 25] [--episodes 2] [--repetitions 5]
 
-Both agents run the framework's own training step (an exploring episode through every level, then each
-level's owed updates at the env's ``updates_per_step``), interleaved in one process, with a warm buffer, one
-torch thread; the table gives the medians and the ratio. A level above the bottom acts once per H env steps and
-trains on about 1/H as many transitions, so the ratio should stay near 1. Prints a markdown table and writes it
-to ``benchmarks/results/hierarchy_speed.md``.
+The agents run the framework's own training step (an exploring episode through every level, then each
+level's owed updates), interleaved in one process, with a warm buffer, one torch thread; the table gives the
+medians and the ratios. The two-level agents differ only in the upper level's ``updates_per_step`` (per
+subgoal, its own transition): the env's setting, and the bottom level's rate. A level above the bottom acts
+once per H env steps, so at the bottom's rate it trains on about 1/H as many transitions and the ratio stays
+near 1; AntReach's and AntFourRooms' configs give the upper level more updates than that, since it learned too
+slowly without them (docs/tuning.md, "Agents of two levels"). Prints a markdown table and writes it to
+``benchmarks/results/hierarchy_speed.md``.
 """
 
 from __future__ import annotations
@@ -56,28 +59,30 @@ def main() -> None:
     parser.add_argument("--repetitions", type=int, default=5)
     args = parser.parse_args()
     torch.set_num_threads(1)
-    agents = {
-        "flat (hierarchy.levels=1)": agent_for(args.env, []),
-        f"two levels (hierarchy.levels=2, time_scales=[{args.time_scale}])": agent_for(
-            args.env, ["hierarchy.levels=2", f"hierarchy.time_scales=[{args.time_scale}]"]
-        ),
-    }
+    flat = agent_for(args.env, [])
+    levels = ["hierarchy.levels=2", f"hierarchy.time_scales=[{args.time_scale}]"]
+    bottom_rate = f"++hierarchy.algorithm.level1.updates_per_step={flat.hp.updates_per_step}"
+    agents = {"flat (hierarchy.levels=1)": flat}
+    for overrides in (levels, [*levels, bottom_rate]):
+        agent = agent_for(args.env, overrides)
+        bottom, top = (level.hp.updates_per_step for level in agent.levels)
+        name = f"two levels (time_scales=[{args.time_scale}]): {bottom} updates per env step, {top} per subgoal"
+        agents[name] = agent
     rates: dict[str, list[float]] = {name: [] for name in agents}
     for _ in range(args.repetitions):
         for name, agent in agents.items():
             rates[name].append(steps_per_second(agent, args.episodes))
     medians = {name: statistics.median(values) for name, values in rates.items()}
-    flat, levels = medians.values()
+    reference = medians["flat (hierarchy.levels=1)"]
     lines = [
         f"## Hierarchy cost on {args.env} (`python benchmarks/hierarchy_speed.py --env {args.env}`)",
         "",
         f"Training episodes (rollout through every level, then each level's updates), interleaved, medians of "
         f"{args.repetitions} × {args.episodes} episodes, fp32, one torch thread; {cpu_name()}.",
         "",
-        "| agent | env steps/s |",
-        "|---|---|",
-        *(f"| {name} | {value:.1f} |" for name, value in medians.items()),
-        f"| ratio two levels / flat | {levels / flat:.2f} |",
+        "| agent | env steps/s | ratio to flat |",
+        "|---|---|---|",
+        *(f"| {name} | {value:.1f} | {value / reference:.2f} |" for name, value in medians.items()),
     ]
     publish("hierarchy_speed", lines)
 

@@ -1,9 +1,16 @@
 # Agents of several levels (hierarchy.levels, HAC: ideas/hierarchy.py) against flat agents at the same budget.
 #   python experiments/run_study.py hierarchy --env AntReach --tracking-uri <store>   # runs the seeds still missing
 #   python experiments/report.py hierarchy --tracking-uri none                         # tables and curves
-# Declared before its first run. The comparisons:
+# Declared before its first run; revised once, before any run of it was exported, after the development runs on
+# AntReach seed 1 (docs/tuning.md, "Agents of two levels"): subgoals anywhere in the goal box (HAC's, this
+# declaration's first `sac-levels2`) scored 0.00 at every evaluation of seed 1 to 80,000 env steps; the two-level
+# configurations are now those development chose, the env configs' settings for their levels: subgoals within
+# 1.5 m (x, y) and 0.25 m (z) of the torso (`hierarchy.subgoal_offset`), in a box of the heights of a standing
+# ant, and 5 updates per subgoal for the upper level (100 per episode; 10 at the bottom's 0.5 per transition).
+# Seed 1 is a development seed, so AntReach is judged on seeds 2-4.
+# The comparisons:
 #   - AntReach (the default task and budget, 150,000 env steps): `sac-levels2` (two levels, 25 env steps per
-#     subgoal, 20 subgoals per episode), seeds 1-3. Target: IQM of final test success >= 0.8, so levels cost
+#     subgoal, 20 subgoals per episode), seeds 2-4. Target: IQM of final test success >= 0.8, so levels cost
 #     little where they are not needed. The flat reference is the curious_sac study's `sac` on AntReach (five
 #     seeds, IQM 0.87, the same settings as pinned here, in bf16 on the machine they ran on); those runs predate
 #     the algorithm.clip_target key, so the study tool cannot reuse them here, and they are not rerun.
@@ -11,17 +18,14 @@
 #     `sac-levels2` against flat `sac-flat` on seeds 1-3 (target: levels=2 IQM >= 0.6; the verdict is the IQM
 #     difference with its 95 % bootstrap interval and the exact Mann-Whitney test), and the curious hierarchy:
 #     `variance_sac-levels2` against `sac-levels2` on seeds 1-5 each (sac-levels2's seeds 1-3 count for both).
+#     No AntFourRooms run was made while the settings were developed.
 # Seeds of different configurations are not paired.
-# Revision pending, before any run of this study is exported: `sac-levels2` (subgoals anywhere in the goal box)
-# scored 0.00 at every evaluation of AntReach seed 1 to 80,000 env steps (killed there, not exported), and the
-# hierarchy's settings (relative subgoals, `hierarchy.subgoal_offset`; the upper level's update rate) are being
-# developed on AntReach seed 1 (docs/tuning.md, "Agents of two levels"). The configurations will be revised
-# here, committed before their runs, and judged on seeds they were not developed on (AntReach seeds 2-4).
 name: hierarchy
 seeds: [1, 2, 3]
 threshold: 0.8
 environments:
   AntReach:                 # curious_sac's AntReach settings
+    seeds: [2, 3, 4]        # seed 1 developed the hierarchy's settings
     algorithm.n_critics: 2
     env.goal_range: 6.5
     env.start_range: 6.0
@@ -60,7 +64,11 @@ comparisons:
   primary: {configuration: sac-levels2, reference: sac-flat}
   secondary:
     - {configuration: variance_sac-levels2, reference: sac-levels2}
-configurations:
-  sac-levels2:  {algorithm: sac, hierarchy.levels: 2, hierarchy.time_scales: [25]}
+configurations:             # the levels' settings AntReach's and AntFourRooms' configs bring, pinned
+  sac-levels2:
+    {algorithm: sac, hierarchy.levels: 2, hierarchy.time_scales: [25], hierarchy.subgoal_offset: [1.5, 1.5, 0.25],
+     hierarchy.algorithm.level1.updates_per_step: 5}
   sac-flat:     {algorithm: sac, hierarchy.levels: 1}
-  variance_sac-levels2: {algorithm: variance_sac, hierarchy.levels: 2, hierarchy.time_scales: [25]}
+  variance_sac-levels2:
+    {algorithm: variance_sac, hierarchy.levels: 2, hierarchy.time_scales: [25],
+     hierarchy.subgoal_offset: [1.5, 1.5, 0.25], hierarchy.algorithm.level1.updates_per_step: 5}
