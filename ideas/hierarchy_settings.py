@@ -127,14 +127,20 @@ def level_hyperparameters(cls: type, base: Any, overrides: dict[int, dict[str, A
     return tuple(result)
 
 
-def _level_index(name: str, levels: int) -> int:
+def _level_number(name: str) -> int | None:
+    """``i`` of a name ``level<i>``, else None."""
     digits = name.removeprefix("level")
-    if not name.startswith("level") or not digits.isdigit() or int(digits) >= levels:
+    return int(digits) if name.startswith("level") and digits.isdigit() else None
+
+
+def _level_index(name: str, levels: int) -> int:
+    number = _level_number(name)
+    if number is None or number >= levels:
         known = ", ".join(f"level{i}" for i in range(levels))
         raise ConfigError(f"hierarchy.algorithm.{name} names no level of this agent; its levels are {known}")
-    return int(digits)
+    return number
 
 
 def _names_upper_level(name: str) -> bool:
-    digits = name.removeprefix("level")
-    return name.startswith("level") and digits.isdigit() and 0 < int(digits) < MAX_LEVELS
+    number = _level_number(name)
+    return number is not None and 0 < number < MAX_LEVELS
