@@ -1,0 +1,109 @@
+"""Where the upper level of a trained two-level agent sends the lower one:
+``python experiments/plot_subgoals.py <run dir> [--episodes 3] [--out subgoals.png]``.
+
+Loads the run's checkpoint and plays test episodes as the test policy does (upper level deterministic; test env
+reset from seeds 5000, 5001, …). One panel per episode, seen from above (the goal's first two coordinates, x
+and y, of its first point: the gripper, the torso, the first block): the path of the achieved goal, every
+subgoal the upper level proposed (numbered, with a line from where it was proposed), the start and the goal
+with the env's success threshold around it (a disc seen from above: a 3-D goal also needs its height). The panel's title gives the episode's final-step success.
+"""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from ideas.framework import Framework
+from ideas.runner import trained_agent
+
+
+@dataclass
+class Trace:
+    """One test episode seen from above: achieved-goal path (steps + 1, 2), and per proposed subgoal the
+    point it was proposed from and the subgoal itself (each (2,))."""
+
+    path: list[np.ndarray] = field(default_factory=list)
+    proposals: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)
+    goal: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    success: float = 0.0
+
+
+def top_view(goal: np.ndarray) -> np.ndarray:
+    """The x, y of a goal's first point; ``goal`` is (3 k,)."""
+    return np.asarray(goal, np.float64)[:2]
+
+
+def play(agent: Framework, seed: int) -> Trace:
+    """One deterministic test episode with the subgoals of the level above the bottom recorded."""
+    env = agent.episodes.envs.test
+    policy = agent.test_policy()
+    obs, _ = env.reset(seed=seed)
+    trace = Trace(path=[top_view(obs["achieved_goal"])], goal=top_view(obs["desired_goal"]))
+    horizon = agent.levels[1].space.steps_per_action
+    info: dict = {}
+    for step in range(env.spec.max_episode_steps):
+        action = policy(obs)
+        if step % horizon == 0:  # the upper level has just proposed
+            trace.proposals.append((trace.path[-1], top_view(policy.subgoals[0])))
+        obs, _, _, _, info = env.step(action)
+        trace.path.append(top_view(obs["achieved_goal"]))
+    trace.success = float(info.get("is_success", 0.0))
+    return trace
+
+
+def draw(traces: list[Trace], threshold: float, title: str, out: Path) -> Path:
+    """One panel per trace (module docstring), written as a PNG at ``out``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib import pyplot as plt
+
+    fig, axes = plt.subplots(1, len(traces), figsize=(4.2 * len(traces), 4.4), dpi=100, squeeze=False)
+    for i, (ax, trace) in enumerate(zip(axes[0], traces, strict=True)):
+        path = np.asarray(trace.path)
+        ax.plot(path[:, 0], path[:, 1], color="tab:blue", lw=1.2, label="achieved goal")
+        for n, (origin, subgoal) in enumerate(trace.proposals, start=1):
+            ax.plot(*zip(origin, subgoal, strict=True), color="tab:red", lw=0.6, alpha=0.5)
+            ax.scatter(*subgoal, color="tab:red", s=18, zorder=3, label="subgoal" if n == 1 else None)
+            ax.annotate(str(n), subgoal, fontsize=6, xytext=(2, 2), textcoords="offset points")
+        ax.scatter(*path[0], marker="s", color="black", zorder=4, label="start")
+        ax.add_patch(plt.Circle(trace.goal, threshold, color="tab:green", alpha=0.3, label="goal"))
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_title(f"test episode {i + 1}: success {trace.success:.0f}", fontsize=9)
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        ax.grid(alpha=0.3)
+    axes[0][0].legend(fontsize=7, loc="best")
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
+    return out
+
+
+def main() -> None:
+    """Write the figure (module docstring)."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("run_dir", type=Path, help="a run directory of a two-level agent (with checkpoint.pt)")
+    parser.add_argument("--episodes", type=int, default=3)
+    parser.add_argument("--out", type=Path, default=Path("subgoals.png"))
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    torch.manual_seed(0)
+    agent, state = trained_agent(args.run_dir)
+    if len(agent.levels) != 2:
+        parser.error(f"{args.run_dir} holds an agent of {len(agent.levels)} level(s); this needs two")
+    traces = [play(agent, 5000 + i) for i in range(args.episodes)]
+    config = state.config
+    title = (f"{config['env']['name']}, {config['algorithm']['name']}, two levels "
+             f"(H {agent.levels[1].space.steps_per_action}), seed {config['seed']}, "
+             f"after {agent.loop.env_steps:,} env steps")
+    print(draw(traces, agent.episodes.envs.test.unwrapped.distance_threshold, title, args.out))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,48 @@
+"""experiments/plot_subgoals.py records what its figure shows: on the point line (tests/point_line.py) with
+scripted levels, the path of the achieved goal and every subgoal with the point it was proposed from."""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from tests.test_hierarchy import point_agent, script
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def load_plot_subgoals():
+    """experiments/plot_subgoals.py as a module (experiments/ is a folder of scripts, not a package)."""
+    spec = importlib.util.spec_from_file_location("plot_subgoals", ROOT / "experiments" / "plot_subgoals.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # its dataclasses look their module up there
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_a_trace_holds_the_path_and_each_subgoal_from_where_it_was_proposed():
+    # Subgoal offsets of 0.3 · 0.5 = +0.15 from where each is proposed; the bottom moves 0.1 per step; H = 2.
+    plot = load_plot_subgoals()
+    agent = point_agent(offset=(0.3,))
+    bottom, top = agent.levels
+    script(bottom, explore=1.0, greedy=1.0)
+    script(top, explore=0.5, greedy=0.5)
+    trace = plot.play(agent, seed=5000)
+    np.testing.assert_allclose(np.concatenate(trace.path), [0.0, 0.1, 0.2, 0.3, 0.4], atol=1e-6)
+    origins, subgoals = zip(*trace.proposals, strict=True)
+    np.testing.assert_allclose(np.concatenate(origins), [0.0, 0.2], atol=1e-6)
+    np.testing.assert_allclose(np.concatenate(subgoals), [0.15, 0.35], atol=1e-6)
+    np.testing.assert_allclose(trace.goal, [0.8])
+    assert trace.success == 0.0
+
+
+def test_the_figure_has_one_panel_per_episode(tmp_path):
+    plot = load_plot_subgoals()
+    plane = plot.Trace(path=[np.zeros(2), np.ones(2)], proposals=[(np.zeros(2), np.ones(2))], goal=np.ones(2))
+    out = plot.draw([plane, plane], threshold=0.1, title="two episodes", out=tmp_path / "subgoals.png")
+    import matplotlib.image
+
+    assert matplotlib.image.imread(out).shape[1] == 2 * 420
