@@ -5,7 +5,8 @@ Loads the run's checkpoint and plays test episodes as the test policy does (uppe
 reset from seeds 5000, 5001, …). One panel per episode, seen from above (the goal's first two coordinates, x
 and y, of its first point: the gripper, the torso, the first block): the path of the achieved goal, every
 subgoal the upper level proposed (numbered, with a line from where it was proposed), the start and the goal
-with the env's success threshold around it (a disc seen from above: a 3-D goal also needs its height). The panel's title gives the episode's final-step success.
+with the env's success threshold around it (a disc seen from above: a 3-D goal also needs its height). The
+panel's title gives the episode's final-step success.
 """
 
 from __future__ import annotations
