@@ -16,10 +16,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import torch
 
 from ideas.framework import Framework
-from ideas.runner import trained_agent
+from ideas.runner import inspected_agent
 
 
 @dataclass
@@ -89,15 +88,9 @@ def draw(traces: list[Trace], threshold: float, title: str, out: Path) -> Path:
 def main() -> None:
     """Write the figure (module docstring)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("run_dir", type=Path, help="a run directory of a two-level agent (with checkpoint.pt)")
     parser.add_argument("--episodes", type=int, default=3)
     parser.add_argument("--out", type=Path, default=Path("subgoals.png"))
-    args = parser.parse_args()
-    torch.set_num_threads(1)
-    torch.manual_seed(0)
-    agent, state = trained_agent(args.run_dir)
-    if len(agent.levels) != 2:
-        parser.error(f"{args.run_dir} holds an agent of {len(agent.levels)} level(s); this needs two")
+    agent, state, args = inspected_agent(parser, levels=2)
     traces = [play(agent, 5000 + i) for i in range(args.episodes)]
     config = state.config
     title = (f"{config['env']['name']}, {config['algorithm']['name']}, two levels "

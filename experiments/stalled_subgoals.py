@@ -13,13 +13,11 @@ if not, the upper level is not yet good enough elsewhere either.
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 import numpy as np
-import torch
 
 from ideas.framework import Framework
-from ideas.runner import trained_agent
+from ideas.runner import inspected_agent
 
 RESAMPLES = 10
 
@@ -54,14 +52,8 @@ def episode(agent: Framework, seed: int, resample: bool) -> tuple[float, int]:
 def main() -> None:
     """Print one line per variant (module docstring)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("run_dir", type=Path, help="a run directory of a two-level agent (with checkpoint.pt)")
     parser.add_argument("--episodes", type=int, default=20)
-    args = parser.parse_args()
-    torch.set_num_threads(1)
-    torch.manual_seed(0)
-    agent, _ = trained_agent(args.run_dir)
-    if len(agent.levels) != 2:
-        parser.error(f"{args.run_dir} holds an agent of {len(agent.levels)} level(s); this needs two")
+    agent, _, args = inspected_agent(parser, levels=2)
     for resample in (False, True):
         results = [episode(agent, 5000 + i, resample) for i in range(args.episodes)]
         success = np.mean([won for won, _ in results])

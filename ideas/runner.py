@@ -5,6 +5,7 @@ Every exit path closes the MLflow run: FINISHED, FAILED on an exception, KILLED 
 
 from __future__ import annotations
 
+import argparse
 import logging
 import shlex
 import signal
@@ -53,6 +54,22 @@ def trained_agent(run_dir: Path) -> tuple[Framework, TrainingCheckpoint]:
     agent = build_agent(load_spec(state.config))
     agent.load_training_state(state.training)
     return agent, state
+
+
+def inspected_agent(
+    parser: argparse.ArgumentParser, levels: int
+) -> tuple[Framework, TrainingCheckpoint, argparse.Namespace]:
+    """For a script that inspects a trained agent of ``levels`` levels: adds the ``run_dir`` argument to
+    ``parser``, parses the command line, sets one torch thread and torch seed 0, and loads the run's agent in
+    its trained state. A run with another number of levels is a one-line parser error (exit 2)."""
+    parser.add_argument("run_dir", type=Path, help=f"a run directory of an agent of {levels} levels (checkpoint.pt)")
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    torch.manual_seed(0)
+    agent, state = trained_agent(args.run_dir)
+    if len(agent.levels) != levels:
+        parser.error(f"{args.run_dir} holds an agent of {len(agent.levels)} level(s); this needs {levels}")
+    return agent, state, args
 
 
 class RunObserver(LoopObserver):

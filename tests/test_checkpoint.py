@@ -1,5 +1,6 @@
 """Checkpoints and resume: atomic, code-free files; a killed run resumed equals an uninterrupted one."""
 
+import argparse
 import errno
 import os
 import signal
@@ -13,7 +14,7 @@ from mlflow.tracking import MlflowClient
 
 from ideas.checkpoint import CheckpointWriteError, TrainingCheckpoint, unchecked
 from ideas.hyperparameters import ConfigError
-from ideas.runner import interrupted_message, trained_agent
+from ideas.runner import inspected_agent, interrupted_message, trained_agent
 from tests.conftest import ROOT, TRAIN, experiment_id, run_train, tracking_uri
 
 RUN = (
@@ -284,3 +285,15 @@ def test_trained_agent_comes_back_from_a_run_directory_in_its_trained_state(tmp_
         for key, value in part.state_dict().items():
             if isinstance(value, torch.Tensor):
                 assert torch.equal(value, state.training["levels"][0]["parts"][name][key]), (name, key)
+
+
+def test_an_inspection_script_loads_its_run_and_refuses_one_of_another_depth_in_one_line(tmp_path, capsys, monkeypatch):
+    assert run_train(tmp_path, *RUN).returncode == 0
+    monkeypatch.setattr(sys, "argv", ["inspect", str(tmp_path / "out")])
+    agent, state, args = inspected_agent(argparse.ArgumentParser(), levels=1)
+    assert args.run_dir == tmp_path / "out" and agent.loop.env_steps == state.training["loop"]["env_steps"] > 0
+    with pytest.raises(SystemExit) as refused:
+        inspected_agent(argparse.ArgumentParser(), levels=2)
+    assert refused.value.code == 2
+    error = capsys.readouterr().err.strip().splitlines()[-1]
+    assert error.endswith(f"{tmp_path / 'out'} holds an agent of 1 level(s); this needs 2"), error

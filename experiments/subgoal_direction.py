@@ -1,0 +1,84 @@
+"""Whether the upper level of a trained two-level agent points its subgoals at the goal, and whether its critic
+would: ``python experiments/subgoal_direction.py <run dir> [--episodes 10]``.
+
+Loads the run's checkpoint and plays test episodes as the test policy does (test env reset from seeds 5000,
+5001, …). At every subgoal proposal it takes the direction from the achieved goal to the desired goal (x, y of
+the first point) and reports, averaged over all proposals, the cosine between it and
+
+* the offset the deterministic upper level proposes (``policy``), and
+* the x-y offset of a 9 × 9 grid over the action box (other coordinates 0) that the upper level's critic values
+  most, its ensemble's minimum (``critic argmax``),
+
+with the critic's value of the proposed subgoal and the spread (max - min) of its values over the grid. A cosine
+near 1 is a level that heads for the goal; near 0, one that does not know where the goal is. Meaningful for
+relative subgoals (``hierarchy.subgoal_offset``), whose actions are offsets, and plugins of the SAC family (an
+ensemble ``critics``).
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+import torch
+
+from ideas.framework import Framework
+from ideas.runner import inspected_agent
+
+GRID = np.linspace(-1.0, 1.0, 9)
+
+
+def cosine(a: np.ndarray, b: np.ndarray) -> float:
+    """cos of the angle between two 2-vectors (0 if either is 0)."""
+    norm = float(np.linalg.norm(a) * np.linalg.norm(b))
+    return float(a @ b) / norm if norm > 0.0 else 0.0
+
+
+def grid_actions(act_dim: int) -> torch.Tensor:
+    """(81, act_dim) actions: every x-y pair of GRID, the other coordinates 0."""
+    actions = np.zeros((GRID.size**2, act_dim), np.float32)
+    actions[:, :2] = np.array([(x, y) for x in GRID for y in GRID], np.float32)
+    return torch.from_numpy(actions)
+
+
+def judge(top: Framework, obs: dict[str, np.ndarray]) -> tuple[float, float, float, float]:
+    """(cos policy, cos critic argmax, critic's value of the proposal, value spread over the grid) at ``obs``."""
+    inputs = torch.from_numpy(top.replay.inputs(obs["observation"], obs["desired_goal"])).unsqueeze(0)
+    proposal = top.policy_action(obs["observation"], obs["desired_goal"], deterministic=True)
+    actions = grid_actions(proposal.size)
+    with torch.no_grad():
+        values = top.critics(inputs.expand(len(actions), -1), actions).min(0).values.reshape(-1).numpy()
+        value = float(top.critics(inputs, torch.from_numpy(proposal).unsqueeze(0)).min(0).values)
+    to_goal = (obs["desired_goal"] - obs["achieved_goal"])[:2]
+    best = actions[int(values.argmax())].numpy()
+    return cosine(proposal[:2], to_goal), cosine(best[:2], to_goal), value, float(values.max() - values.min())
+
+
+def episode(agent: Framework, seed: int) -> list[tuple[float, float, float, float]]:
+    """``judge`` at every subgoal proposal of one test episode of the test policy."""
+    env = agent.episodes.envs.test
+    policy = agent.test_policy()
+    horizon = agent.levels[1].space.steps_per_action
+    obs, _ = env.reset(seed=seed)
+    judged = []
+    for step in range(env.spec.max_episode_steps):
+        if step % horizon == 0:  # the upper level proposes at this step
+            judged.append(judge(agent.levels[1], obs))
+        obs, *_ = env.step(policy(obs))
+    return judged
+
+
+def main() -> None:
+    """Print the averages (module docstring)."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--episodes", type=int, default=10)
+    agent, _, args = inspected_agent(parser, levels=2)
+    judged = np.array([row for i in range(args.episodes) for row in episode(agent, 5000 + i)])
+    policy, critic, value, spread = judged.mean(0)
+    print(f"{len(judged)} proposals after {agent.loop.env_steps:,} env steps: cos(policy, goal) {policy:.2f}, "
+          f"cos(critic argmax, goal) {critic:.2f}, critic's value of the proposal {value:.1f}, "
+          f"value spread over the grid {spread:.1f}")
+
+
+if __name__ == "__main__":
+    main()
