@@ -28,6 +28,7 @@ from ideas.exit_codes import EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERRUPTED, EX
 from ideas.failures import first_line
 from ideas.framework import Framework, TrainingDiverged
 from ideas.hierarchy import build_levels
+from ideas.hyperparameters import ConfigError
 from ideas.learning_curve import plot_success
 from ideas.loop import LoopObserver, LoopState
 from ideas.progress import Progress
@@ -61,12 +62,16 @@ def inspected_agent(
 ) -> tuple[Framework, TrainingCheckpoint, argparse.Namespace]:
     """For a script that inspects a trained agent of ``levels`` levels: adds the ``run_dir`` argument to
     ``parser``, parses the command line, sets one torch thread and torch seed 0, and loads the run's agent in
-    its trained state. A run with another number of levels is a one-line parser error (exit 2)."""
+    its trained state. A directory without a readable checkpoint, or a run with another number of levels, is a
+    one-line parser error (exit 2)."""
     parser.add_argument("run_dir", type=Path, help=f"a run directory of an agent of {levels} levels (checkpoint.pt)")
     args = parser.parse_args()
     torch.set_num_threads(1)
     torch.manual_seed(0)
-    agent, state = trained_agent(args.run_dir)
+    try:
+        agent, state = trained_agent(args.run_dir)
+    except ConfigError as error:
+        parser.error(str(error))
     if len(agent.levels) != levels:
         parser.error(f"{args.run_dir} holds an agent of {len(agent.levels)} level(s); this needs {levels}")
     return agent, state, args

@@ -297,3 +297,8 @@ def test_an_inspection_script_loads_its_run_and_refuses_one_of_another_depth_in_
     assert refused.value.code == 2
     error = capsys.readouterr().err.strip().splitlines()[-1]
     assert error.endswith(f"{tmp_path / 'out'} holds an agent of 1 level(s); this needs 2"), error
+    monkeypatch.setattr(sys, "argv", ["inspect", str(tmp_path)])
+    with pytest.raises(SystemExit) as refused:
+        inspected_agent(argparse.ArgumentParser(), levels=1)
+    assert refused.value.code == 2
+    assert f"no checkpoint at {tmp_path / 'checkpoint.pt'}" in capsys.readouterr().err

@@ -1,0 +1,56 @@
+"""Whether the upper level of a trained two-level agent is short of updates or of data:
+``python experiments/upper_level_updates.py <run dir> [--updates 5000 10000 15000] [--episodes 10]``.
+
+Loads the run's checkpoint and gives its upper level extra updates on the data it already holds (its replay as
+the checkpoint left it, nothing new collected), and before and after each block of updates measures, as
+``experiments/subgoal_direction.py`` does, how well its subgoals point at the goal. If the cosines climb toward
+1 the level was short of updates; if they stay low, of data.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ideas.framework import Framework
+from ideas.runner import inspected_agent
+
+
+def load_subgoal_direction():
+    """experiments/subgoal_direction.py as a module (experiments/ is a folder of scripts, not a package)."""
+    spec = importlib.util.spec_from_file_location("subgoal_direction", Path(__file__).with_name("subgoal_direction.py"))
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def direction(agent: Framework, episodes: int, measure: Any) -> np.ndarray:
+    """(cos policy, cos critic argmax, value of the proposal, value spread) averaged over the subgoal proposals
+    of ``episodes`` test episodes, as ``measure`` (the subgoal_direction module) judges them."""
+    return np.array([row for i in range(episodes) for row in measure.episode(agent, 5000 + i)]).mean(0)
+
+
+def main() -> None:
+    """Print one line per block of updates (module docstring)."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--updates", type=int, nargs="+", default=[5000, 10000, 15000], help="cumulative")
+    parser.add_argument("--episodes", type=int, default=10)
+    agent, _, args = inspected_agent(parser, levels=2)
+    measure, top, done = load_subgoal_direction(), agent.levels[1], 0
+    for total in [0, *args.updates]:
+        for _ in range(total - done):
+            top.train(top.sample_batch())
+        done = total
+        policy, critic, value, spread = direction(agent, args.episodes, measure)
+        print(f"{done:6d} extra updates: cos(policy, goal) {policy:.2f}, cos(critic argmax, goal) {critic:.2f}, "
+              f"critic's value of the proposal {value:.1f}, value spread over the grid {spread:.1f}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
