@@ -15,10 +15,15 @@ import argparse
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import matplotlib
 import numpy as np
+from matplotlib import pyplot as plt
+from matplotlib.figure import Figure
 
 from ideas.framework import Framework
 from ideas.runner import inspected_agent
+
+matplotlib.use("Agg")
 
 
 @dataclass
@@ -55,13 +60,8 @@ def play(agent: Framework, seed: int) -> Trace:
     return trace
 
 
-def draw(traces: list[Trace], threshold: float, title: str, out: Path) -> Path:
-    """One panel per trace (module docstring), written as a PNG at ``out``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    from matplotlib import pyplot as plt
-
+def figure(traces: list[Trace], threshold: float, title: str) -> Figure:
+    """One panel per trace (module docstring)."""
     fig, axes = plt.subplots(1, len(traces), figsize=(4.2 * len(traces), 4.4), dpi=100, squeeze=False)
     for i, (ax, trace) in enumerate(zip(axes[0], traces, strict=True)):
         path = np.asarray(trace.path)
@@ -80,6 +80,12 @@ def draw(traces: list[Trace], threshold: float, title: str, out: Path) -> Path:
     axes[0][0].legend(fontsize=7, loc="best")
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
+    return fig
+
+
+def draw(traces: list[Trace], threshold: float, title: str, out: Path) -> Path:
+    """The figure of ``traces`` written as a PNG at ``out``."""
+    fig = figure(traces, threshold, title)
     fig.savefig(out)
     plt.close(fig)
     return out

@@ -42,16 +42,19 @@ def grid_actions(act_dim: int) -> torch.Tensor:
 
 
 def judge(top: Framework, obs: dict[str, np.ndarray]) -> tuple[float, float, float, float]:
-    """(cos policy, cos critic argmax, critic's value of the proposal, value spread over the grid) at ``obs``."""
-    inputs = torch.from_numpy(top.replay.inputs(obs["observation"], obs["desired_goal"])).unsqueeze(0)
+    """(cos policy, cos critic argmax, critic's value of the proposal, value spread over the grid) at ``obs``;
+    the cosines are of offsets in metres (actions times ``subgoal_offset``)."""
+    inputs = torch.from_numpy(top.replay.inputs(obs["observation"], obs["desired_goal"])).unsqueeze(0).to(top.device)
     proposal = top.policy_action(obs["observation"], obs["desired_goal"], deterministic=True)
-    actions = grid_actions(proposal.size)
+    actions = grid_actions(proposal.size).to(top.device)
     with torch.no_grad():
-        values = top.critics(inputs.expand(len(actions), -1), actions).min(0).values.reshape(-1).numpy()
-        value = float(top.critics(inputs, torch.from_numpy(proposal).unsqueeze(0)).min(0).values)
+        values = top.critics(inputs.expand(len(actions), -1), actions).min(0).values.reshape(-1).cpu().numpy()
+        value = float(top.critics(inputs, torch.from_numpy(proposal).unsqueeze(0).to(top.device)).min(0).values)
+    metres = np.asarray(top.space.subgoal_offset[:2], np.float32)
     to_goal = (obs["desired_goal"] - obs["achieved_goal"])[:2]
-    best = actions[int(values.argmax())].numpy()
-    return cosine(proposal[:2], to_goal), cosine(best[:2], to_goal), value, float(values.max() - values.min())
+    best = actions[int(values.argmax())].cpu().numpy()
+    return (cosine(proposal[:2] * metres, to_goal), cosine(best[:2] * metres, to_goal), value,
+            float(values.max() - values.min()))
 
 
 def episode(agent: Framework, seed: int) -> list[tuple[float, float, float, float]]:
@@ -68,11 +71,20 @@ def episode(agent: Framework, seed: int) -> list[tuple[float, float, float, floa
     return judged
 
 
+def check_measurable(parser: argparse.ArgumentParser, top: Framework) -> None:
+    """A parser error unless ``top`` proposes relative subgoals and has a critic ensemble (module docstring)."""
+    if top.space.subgoal_offset is None:
+        parser.error("the run's subgoals are absolute (no hierarchy.subgoal_offset): their actions are no offsets")
+    if not hasattr(top, "critics"):
+        parser.error(f"{type(top).__name__} has no critic ensemble `critics` to read values from")
+
+
 def main() -> None:
     """Print the averages (module docstring)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=10)
     agent, _, args = inspected_agent(parser, levels=2)
+    check_measurable(parser, agent.levels[1])
     judged = np.array([row for i in range(args.episodes) for row in episode(agent, 5000 + i)])
     policy, critic, value, spread = judged.mean(0)
     print(f"{len(judged)} proposals after {agent.loop.env_steps:,} env steps: cos(policy, goal) {policy:.2f}, "

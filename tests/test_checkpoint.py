@@ -277,7 +277,7 @@ def test_an_interrupt_before_any_checkpoint_says_there_is_nothing_to_resume(tmp_
     assert f"continue with resume={tmp_path}" in interrupted_message(tmp_path / "checkpoint.pt", tmp_path)
 
 
-def test_trained_agent_comes_back_from_a_run_directory_in_its_trained_state(tmp_path):
+def test_trained_agent_comes_back_from_a_run_directory_in_its_trained_state(tmp_path, capsys, monkeypatch):
     assert run_train(tmp_path, *RUN).returncode == 0
     agent, state = trained_agent(tmp_path / "out")
     assert agent.loop.env_steps == state.training["loop"]["env_steps"] > 0
@@ -285,20 +285,17 @@ def test_trained_agent_comes_back_from_a_run_directory_in_its_trained_state(tmp_
         for key, value in part.state_dict().items():
             if isinstance(value, torch.Tensor):
                 assert torch.equal(value, state.training["levels"][0]["parts"][name][key]), (name, key)
-
-
-def test_an_inspection_script_loads_its_run_and_refuses_one_of_another_depth_in_one_line(tmp_path, capsys, monkeypatch):
-    assert run_train(tmp_path, *RUN).returncode == 0
+    # The inspection scripts' loader gives the same agent and refuses, in one line with exit 2, a run of
+    # another depth and a directory without a checkpoint.
     monkeypatch.setattr(sys, "argv", ["inspect", str(tmp_path / "out")])
-    agent, state, args = inspected_agent(argparse.ArgumentParser(), levels=1)
-    assert args.run_dir == tmp_path / "out" and agent.loop.env_steps == state.training["loop"]["env_steps"] > 0
-    with pytest.raises(SystemExit) as refused:
-        inspected_agent(argparse.ArgumentParser(), levels=2)
-    assert refused.value.code == 2
-    error = capsys.readouterr().err.strip().splitlines()[-1]
-    assert error.endswith(f"{tmp_path / 'out'} holds an agent of 1 level(s); this needs 2"), error
-    monkeypatch.setattr(sys, "argv", ["inspect", str(tmp_path)])
-    with pytest.raises(SystemExit) as refused:
-        inspected_agent(argparse.ArgumentParser(), levels=1)
-    assert refused.value.code == 2
-    assert f"no checkpoint at {tmp_path / 'checkpoint.pt'}" in capsys.readouterr().err
+    inspected, _, args = inspected_agent(argparse.ArgumentParser(), levels=1)
+    assert args.run_dir == tmp_path / "out" and inspected.parameter_digest() == agent.parameter_digest()
+    for argv, levels, message in (
+        (tmp_path / "out", 2, f"{tmp_path / 'out'} holds an agent of 1 level(s); this needs 2"),
+        (tmp_path, 1, f"no checkpoint.pt in {tmp_path}; pass the directory of a run that wrote one"),
+    ):
+        monkeypatch.setattr(sys, "argv", ["inspect", str(argv)])
+        with pytest.raises(SystemExit) as refused:
+            inspected_agent(argparse.ArgumentParser(), levels=levels)
+        assert refused.value.code == 2
+        assert capsys.readouterr().err.strip().splitlines()[-1].endswith(message)

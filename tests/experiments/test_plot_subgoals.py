@@ -39,10 +39,13 @@ def test_a_trace_holds_the_path_and_each_subgoal_from_where_it_was_proposed():
     assert trace.success == 0.0
 
 
-def test_the_figure_has_one_panel_per_episode(tmp_path):
+def test_the_figure_has_one_panel_per_episode_with_its_subgoals(tmp_path):
     plot = load_plot_subgoals()
-    plane = plot.Trace(path=[np.zeros(2), np.ones(2)], proposals=[(np.zeros(2), np.ones(2))], goal=np.ones(2))
-    out = plot.draw([plane, plane], threshold=0.1, title="two episodes", out=tmp_path / "subgoals.png")
-    import matplotlib.image
-
-    assert matplotlib.image.imread(out).shape[1] == 2 * 420
+    one = plot.Trace(path=[np.zeros(2), np.ones(2)], proposals=[(np.zeros(2), np.ones(2))], goal=np.ones(2))
+    two = plot.Trace(path=[np.zeros(2), np.ones(2)], proposals=[(np.zeros(2), np.ones(2))] * 2, goal=np.ones(2))
+    fig = plot.figure([one, two], threshold=0.1, title="two episodes")
+    panels = [ax for ax in fig.axes if ax.get_title().startswith("test episode")]
+    assert len(panels) == 2
+    # Per panel: one marker per subgoal, and the start.
+    assert [sum(len(c.get_offsets()) for c in ax.collections) for ax in panels] == [1 + 1, 2 + 1]
+    assert plot.draw([one], 0.1, "one episode", tmp_path / "subgoals.png").is_file()
