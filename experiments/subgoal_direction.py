@@ -71,6 +71,12 @@ def episode(agent: Framework, seed: int) -> list[tuple[float, float, float, floa
     return judged
 
 
+def judged(agent: Framework, episodes: int) -> np.ndarray:
+    """(proposals, 4): ``judge`` at every subgoal proposal of ``episodes`` test episodes (test env seeds 5000,
+    5001, …)."""
+    return np.array([row for i in range(episodes) for row in episode(agent, 5000 + i)])
+
+
 def check_measurable(parser: argparse.ArgumentParser, top: Framework) -> None:
     """A parser error unless ``top`` proposes relative subgoals and has a critic ensemble (module docstring)."""
     if top.space.subgoal_offset is None:
@@ -85,9 +91,9 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=10)
     agent, _, args = inspected_agent(parser, levels=2)
     check_measurable(parser, agent.levels[1])
-    judged = np.array([row for i in range(args.episodes) for row in episode(agent, 5000 + i)])
-    policy, critic, value, spread = judged.mean(0)
-    print(f"{len(judged)} proposals after {agent.loop.env_steps:,} env steps: cos(policy, goal) {policy:.2f}, "
+    rows = judged(agent, args.episodes)
+    policy, critic, value, spread = rows.mean(0)
+    print(f"{len(rows)} proposals after {agent.loop.env_steps:,} env steps: cos(policy, goal) {policy:.2f}, "
           f"cos(critic argmax, goal) {critic:.2f}, critic's value of the proposal {value:.1f}, "
           f"value spread over the grid {spread:.1f}")
 

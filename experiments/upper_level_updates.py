@@ -10,30 +10,13 @@ the checkpoint left it, nothing new collected), and before and after each block 
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import itertools
-from pathlib import Path
-from types import ModuleType
 
-import numpy as np
 import torch
+from subgoal_direction import check_measurable, judged  # its sibling script: experiments/ is on sys.path
 
 from ideas.framework import Framework
 from ideas.runner import inspected_agent
-
-
-def load_subgoal_direction() -> ModuleType:
-    """experiments/subgoal_direction.py as a module (experiments/ is a folder of scripts, not a package)."""
-    spec = importlib.util.spec_from_file_location("subgoal_direction", Path(__file__).with_name("subgoal_direction.py"))
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-def direction(agent: Framework, episodes: int, measure: ModuleType) -> np.ndarray:
-    """(cos policy, cos critic argmax, value of the proposal, value spread) averaged over the subgoal proposals
-    of ``episodes`` test episodes, as ``measure`` (the subgoal_direction module) judges them."""
-    return np.array([row for i in range(episodes) for row in measure.episode(agent, 5000 + i)]).mean(0)
 
 
 def extra_updates(top: Framework, n: int) -> None:
@@ -49,8 +32,8 @@ def main() -> None:
     parser.add_argument("--updates", type=int, nargs="+", default=[5000, 10000, 15000], help="cumulative")
     parser.add_argument("--episodes", type=int, default=10)
     agent, _, args = inspected_agent(parser, levels=2)
-    measure, top = load_subgoal_direction(), agent.levels[1]
-    measure.check_measurable(parser, top)
+    top = agent.levels[1]
+    check_measurable(parser, top)
     totals = [0, *args.updates]
     if any(later <= earlier for earlier, later in itertools.pairwise(totals)):
         parser.error(f"--updates {' '.join(map(str, args.updates))}: expected increasing totals above 0")
@@ -60,7 +43,7 @@ def main() -> None:
     for total in totals:
         extra_updates(top, total - done)
         done = total
-        policy, critic, value, spread = direction(agent, args.episodes, measure)
+        policy, critic, value, spread = judged(agent, args.episodes).mean(0)
         print(f"{total:6d} extra updates: cos(policy, goal) {policy:.2f}, cos(critic argmax, goal) {critic:.2f}, "
               f"critic's value of the proposal {value:.1f}, value spread over the grid {spread:.1f}", flush=True)
 

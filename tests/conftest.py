@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import subprocess
 import sys
 from pathlib import Path
+from types import ModuleType
 
 import pytest
 
@@ -24,6 +26,17 @@ TINY = (
     "algorithm.batch_size=16",
     "algorithm.updates_per_step=0.2",
 )
+
+
+def load_script(relative: str) -> ModuleType:
+    """A script of the repository (``experiments/…``, ``benchmarks/…``: folders of scripts, not packages) as a
+    module, registered in ``sys.modules`` (its dataclasses look their module up there)."""
+    path = ROOT / relative
+    spec = importlib.util.spec_from_file_location(path.stem, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
 
 
 def compose_spec(*overrides: str) -> RunSpec:

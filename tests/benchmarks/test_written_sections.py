@@ -2,32 +2,21 @@
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
-
-
-def load_written_sections():
-    """benchmarks/written_sections.py as a module (benchmarks/ is a folder of scripts, not a package)."""
-    spec = importlib.util.spec_from_file_location("written_sections", ROOT / "benchmarks" / "written_sections.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+from tests.conftest import ROOT, load_script
 
 
 def test_committed_benchmarks_end_with_exactly_the_written_sections():
     """Whatever follows suite.py's rows in the committed BENCHMARKS.md is what its source files build."""
-    sections = load_written_sections()
+    sections = load_script("benchmarks/written_sections.py")
     document = (ROOT / "BENCHMARKS.md").read_text()
     rebuilt = sections.measured_part(document) + sections.written_sections()
     assert document == "\n".join(rebuilt) + "\n", "run `python benchmarks/written_sections.py` and commit"
 
 
 def test_refresh_replaces_the_written_sections_and_keeps_the_measured_rows(tmp_path):
-    sections = load_written_sections()
+    sections = load_script("benchmarks/written_sections.py")
     benchmarks_dir = tmp_path / "benchmarks"
     (benchmarks_dir / "results").mkdir(parents=True)
     for name in sections.HAND_KEPT:
@@ -46,7 +35,7 @@ def test_refresh_replaces_the_written_sections_and_keeps_the_measured_rows(tmp_p
 
 
 def test_a_document_without_the_written_sections_is_refused(tmp_path):
-    sections = load_written_sections()
+    sections = load_script("benchmarks/written_sections.py")
     document = tmp_path / "BENCHMARKS.md"
     document.write_text("# Benchmarks\n\nsomething else\n")
     with pytest.raises(ValueError, match=r"suite\.py"):

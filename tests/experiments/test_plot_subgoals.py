@@ -3,29 +3,15 @@ scripted levels, the path of the achieved goal and every subgoal with the point 
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
-
 import numpy as np
 
+from tests.conftest import load_script
 from tests.test_hierarchy import point_agent, script
-
-ROOT = Path(__file__).resolve().parents[2]
-
-
-def load_plot_subgoals():
-    """experiments/plot_subgoals.py as a module (experiments/ is a folder of scripts, not a package)."""
-    spec = importlib.util.spec_from_file_location("plot_subgoals", ROOT / "experiments" / "plot_subgoals.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # its dataclasses look their module up there
-    spec.loader.exec_module(module)
-    return module
 
 
 def test_a_trace_holds_the_path_and_each_subgoal_from_where_it_was_proposed():
     # Subgoal offsets of 0.3 · 0.5 = +0.15 from where each is proposed; the bottom moves 0.1 per step; H = 2.
-    plot = load_plot_subgoals()
+    plot = load_script("experiments/plot_subgoals.py")
     agent = point_agent(offset=(0.3,))
     bottom, top = agent.levels
     script(bottom, explore=1.0, greedy=1.0)
@@ -40,7 +26,7 @@ def test_a_trace_holds_the_path_and_each_subgoal_from_where_it_was_proposed():
 
 
 def test_the_figure_has_one_panel_per_episode_with_its_subgoals(tmp_path):
-    plot = load_plot_subgoals()
+    plot = load_script("experiments/plot_subgoals.py")
     one = plot.Trace(path=[np.zeros(2), np.ones(2)], proposals=[(np.zeros(2), np.ones(2))], goal=np.ones(2))
     two = plot.Trace(path=[np.zeros(2), np.ones(2)], proposals=[(np.zeros(2), np.ones(2))] * 2, goal=np.ones(2))
     fig = plot.figure([one, two], threshold=0.1, title="two episodes")
