@@ -209,10 +209,12 @@ class Framework(abc.ABC):
                 self._update(level)
 
     def remember(self, record: EpisodeRecord) -> None:
-        """Store every level's attempts of an episode in its replay, and count its subgoals for the epoch."""
-        for level, attempts in zip(self.levels, record.attempts, strict=True):
+        """Store every level's attempts and hindsight windows of an episode in its replay, and count its subgoals
+        for the epoch."""
+        for level, attempts, windows in zip(self.levels, record.attempts, record.windows, strict=True):
             for attempt in attempts:
                 level.replay.store(attempt)
+            level.replay.store_windows(windows)
         for name, count in record.subgoal_counts.items():
             self.loop.subgoal_counts[name] = self.loop.subgoal_counts.get(name, 0.0) + count
 

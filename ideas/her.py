@@ -98,7 +98,8 @@ class HerReplayBuffer:
     ) -> None:
         """Args:
         capacity: transitions kept; rounded down to whole episodes (at least one).
-        horizon: T, the steps of every episode.
+        horizon: T, the most steps of an episode; shorter episodes keep their own length (hindsight windows
+            of a level above the bottom of a hierarchy are one subgoal shorter than its attempts).
         her_k: relabelled goals per real goal; relabel probability k / (k + 1).
         reward_fn: the env's vectorised ``compute_reward`` (achieved (B, g), desired (B, g)) -> (B,).
         rng: source of the sampling randomness.
@@ -123,6 +124,7 @@ class HerReplayBuffer:
         self.dt = dt
         self.n_step = n_step
         self.gamma = gamma
+        self.lengths = np.full(self.max_episodes, horizon, np.int64)  # T_e, the steps of each stored episode
         self.energy = np.zeros((self.max_episodes, goal_dim // 3), np.float64)
         self._cumulative: np.ndarray | None = None  # cumulative replay weights, rebuilt after a store
         self.n_episodes = 0
@@ -141,6 +143,7 @@ class HerReplayBuffer:
             "achieved_goals": self.achieved_goals[:n],
             "desired_goals": self.desired_goals[:n],
             "actions": self.actions[:n],
+            "lengths": self.lengths[:n],
             "n_episodes": n,
             "next": self._next,
         }
@@ -150,18 +153,29 @@ class HerReplayBuffer:
         n = int(state["n_episodes"])
         for name in ("observations", "achieved_goals", "desired_goals", "actions"):
             getattr(self, name)[:n] = np.asarray(state[name])
+        self.lengths[:n] = np.asarray(state.get("lengths", np.full(n, self.horizon)))  # older checkpoints: all T
         self.n_episodes, self._next = n, int(state["next"])
         if self.priority == "energy":
-            self.energy[:n] = [trajectory_energy(a, self.dt) for a in self.achieved_goals[:n]]
+            self.energy[:n] = [trajectory_energy(a[: length + 1], self.dt)
+                               for a, length in zip(self.achieved_goals[:n], self.lengths[:n], strict=True)]
             self._cumulative = None
 
+    @property
+    def n_transitions(self) -> int:
+        """Transitions stored: the steps of all stored episodes."""
+        return int(self.lengths[: self.n_episodes].sum())
+
     def store(self, episode: Episode) -> None:
-        """Write one episode, overwriting the oldest when full."""
+        """Write one episode of at most T steps, overwriting the oldest when full."""
+        steps = len(episode.actions)
+        if not 0 < steps <= self.horizon:
+            raise ValueError(f"an episode of {steps} steps does not fit a buffer of episodes of {self.horizon}")
         i = self._next
-        self.observations[i] = episode.observations
-        self.achieved_goals[i] = episode.achieved_goals
-        self.desired_goals[i] = episode.desired_goals
-        self.actions[i] = episode.actions
+        self.observations[i, : steps + 1] = episode.observations
+        self.achieved_goals[i, : steps + 1] = episode.achieved_goals
+        self.desired_goals[i, :steps] = episode.desired_goals
+        self.actions[i, :steps] = episode.actions
+        self.lengths[i] = steps
         if self.priority == "energy":
             self.energy[i] = trajectory_energy(episode.achieved_goals, self.dt)
             self._cumulative = None
@@ -182,16 +196,17 @@ class HerReplayBuffer:
     def sample(self, batch_size: int) -> Transitions:
         """Sample transitions (episodes as :meth:`_sample_episodes` draws them, steps uniformly); with
         probability k/(k+1) the goal becomes an achieved goal of the same episode at a future step t' in
-        [t+1, T], and the rewards are recomputed for it."""
+        [t+1, T_e], and the rewards are recomputed for it."""
         if self.n_episodes == 0:
             raise RuntimeError("cannot sample from an empty replay buffer")
         ep = self._sample_episodes(batch_size)
-        t = self.rng.integers(0, self.horizon, batch_size)
+        length = self.lengths[ep]  # T_e, (B,)
+        t = self.rng.integers(0, length)
         relabel = self.rng.random(batch_size) < self.future_p
-        future_t = t + 1 + (self.rng.random(batch_size) * (self.horizon - t)).astype(np.int64)
+        future_t = t + 1 + (self.rng.random(batch_size) * (length - t)).astype(np.int64)
         goals = self.desired_goals[ep, t]
         goals[relabel] = self.achieved_goals[ep[relabel], future_t[relabel]]
-        steps = np.minimum(self.n_step, self.horizon - t)  # m, (B,)
+        steps = np.minimum(self.n_step, length - t)  # m, (B,)
         rewards = self._discounted_rewards(ep, t, steps, goals)
         return Transitions(
             observations=self.observations[ep, t],
@@ -205,8 +220,9 @@ class HerReplayBuffer:
     def _discounted_rewards(self, ep: np.ndarray, t: np.ndarray, steps: np.ndarray, goals: np.ndarray) -> np.ndarray:
         """(B,) Σ_{i<m} γ^i·r(achieved_{t+i+1}, goal) for m = ``steps`` (B,)."""
         total = np.zeros(len(t), np.float64)
-        for i in range(int(steps.max())):
-            reached = np.minimum(t + i + 1, self.horizon)
+        length = self.lengths[ep]
+        for i in range(int(steps.max(initial=0))):  # a batch may be all subgoal-test penalties
+            reached = np.minimum(t + i + 1, length)
             reward = np.asarray(self.reward_fn(self.achieved_goals[ep, reached], goals), np.float64)
             total += np.where(i < steps, self.gamma**i * reward, 0.0)
         return total

@@ -12,6 +12,12 @@ in the env. From every attempt the runner records, per level:
   exploration noise; if they miss it, the proposing level keeps a penalty transition (reward -H, no
   bootstrap, ``ideas/replay.py``).
 
+With ``hindsight_windows`` = n > 0 an upper level also keeps **hindsight windows** of each attempt: the same
+env steps cut into subgoals that start n later steps of the level below (evenly spaced within a subgoal),
+each window's actions the subgoals reached from its start points. They are hindsight action transitions the
+level did not propose, so a level above the bottom learns from up to H times as many transitions per episode;
+they are stored but not counted as new transitions, so the levels' update counts stay HAC's.
+
 A flat agent (one level) is the bottom level acting for the whole episode: the same episodes as ever.
 """
 
@@ -19,6 +25,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from itertools import pairwise
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -40,10 +47,12 @@ Observation = dict[str, np.ndarray]
 
 @dataclass
 class EpisodeRecord:
-    """What one training episode left: each level's attempts as HER episodes (bottom-up) and, per level above
-    the bottom, how many subgoals it proposed, how many were reached, tested, and missed under test."""
+    """What one training episode left: each level's attempts as HER episodes (bottom-up), each level's
+    hindsight windows (empty at the bottom and with ``hindsight_windows`` = 0) and, per level above the
+    bottom, how many subgoals it proposed, how many were reached, tested, and missed under test."""
 
     attempts: list[list[Episode]]
+    windows: list[list[Episode]]
     subgoal_counts: dict[str, float] = field(default_factory=dict)
 
     def count(self, level: int, what: str) -> None:
@@ -64,16 +73,16 @@ class EpisodeRunner:
 
     def train_episode(self) -> EpisodeRecord:
         """One exploring episode in the training env, every level's attempts recorded."""
-        record = EpisodeRecord([[] for _ in self.levels])
+        record = EpisodeRecord([[] for _ in self.levels], [[] for _ in self.levels])
         obs = self.envs.reset_train()
         top = len(self.levels) - 1
-        self._attempt(top, obs, obs["desired_goal"], _Stepper(self.envs.train), noise=True, record=record)
+        self._attempt(top, obs, obs["desired_goal"], _Stepper(self.envs.train, obs), noise=True, record=record)
         return record
 
     def test_episode(self) -> tuple[float, float]:
         """One deterministic episode in the test env: (success at its final step, sum of its rewards)."""
-        stepper = _Stepper(self.envs.test)
         obs = self.envs.reset_test()
+        stepper = _Stepper(self.envs.test, obs)
         self._attempt(len(self.levels) - 1, obs, obs["desired_goal"], stepper, noise=False, record=None)
         return float(stepper.info.get("is_success", 0.0)), stepper.total_reward
 
@@ -89,6 +98,7 @@ class EpisodeRunner:
         """Level ``index`` tries to reach ``goal`` in its horizon; returns the observation it ends in."""
         level = self.levels[index]
         space = level.space
+        first = stepper.steps
         observations, achieved, desired, actions = [obs["observation"]], [obs["achieved_goal"]], [], []
         for _ in range(space.horizon):
             desired.append(goal)
@@ -109,7 +119,26 @@ class EpisodeRunner:
                     actions=np.asarray(actions, np.float32),
                 )
             )
+            if index > 0:
+                record.windows[index].extend(self._hindsight_windows(space, stepper, first, goal))
         return obs
+
+    def _hindsight_windows(self, space: LevelSpace, stepper: _Stepper, first: int, goal: np.ndarray) -> list[Episode]:
+        """The attempt of the level of ``space`` that began at env step ``first`` (its H subgoals of S env steps
+        each), cut into subgoals from ``hindsight_windows`` later start steps k = ⌊j·S/(n+1)⌋, j = 1..n: each
+        window holds the states at env steps k, k+S, …, k+(H-1)·S of the attempt, its H-1 actions the subgoals
+        reached from them, and the attempt's ``goal``."""
+        n, every = self.settings.hindsight_windows, space.steps_per_action
+        observations = np.asarray(stepper.observations[first:], np.float32)  # (H·S + 1, obs_dim)
+        achieved = np.asarray(stepper.achieved_goals[first:], np.float32)  # (H·S + 1, goal_dim)
+        windows = []
+        for start in (j * every // (n + 1) for j in range(1, n + 1)):
+            points = np.arange(start, len(observations), every)  # H points, H - 1 subgoals
+            reached = achieved[points]
+            actions = [space.subgoal_action(end, origin) for origin, end in pairwise(reached)]
+            desired = np.repeat(np.asarray(goal, np.float32)[None], len(actions), axis=0)
+            windows.append(Episode(observations[points], reached, desired, np.asarray(actions, np.float32)))
+        return windows
 
     def _subgoal_step(self, index: int, obs: Observation, goal: np.ndarray, stepper: _Stepper, noise: bool,
                       record: EpisodeRecord | None) -> tuple[Observation, np.ndarray]:
@@ -151,18 +180,28 @@ class EpisodeRunner:
 
 
 class _Stepper:
-    """Steps one env, remembering the last info and the sum of rewards of the episode."""
+    """Steps one env from the observation ``obs`` it was reset to, remembering the episode's observations and
+    achieved goals, the last info and the sum of rewards."""
 
-    def __init__(self, env: Any) -> None:
+    def __init__(self, env: Any, obs: Observation) -> None:
         self.env = env
         self.info: dict[str, Any] = {}
         self.total_reward = 0.0
+        self.observations = [obs["observation"]]
+        self.achieved_goals = [obs["achieved_goal"]]
+
+    @property
+    def steps(self) -> int:
+        """Env steps taken so far."""
+        return len(self.observations) - 1
 
     def step(self, env_action: np.ndarray) -> Observation:
         obs, reward, terminated, _, self.info = self.env.step(env_action)
         self.total_reward += float(reward)
         if terminated:
             raise RuntimeError("goal-conditioned envs must run to their time limit; this one terminated early")
+        self.observations.append(obs["observation"])
+        self.achieved_goals.append(obs["achieved_goal"])
         return obs
 
 

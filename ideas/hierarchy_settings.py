@@ -35,9 +35,14 @@ class HierarchySettings:
         (), "largest offset of a subgoal from where it is proposed, per goal coordinate (empty: anywhere in the "
         "env's goal box, as HAC)", low=0.0, low_open=True,
     )
+    hindsight_windows: int = hyper(
+        0, "extra hindsight action transitions per subgoal of each level above the bottom: its attempt replayed "
+        "from that many later steps of the level below, evenly spaced within a subgoal (0: HAC's, only the steps "
+        "where subgoals were proposed)", low=0,
+    )
 
     def check_together(self, prefix: str) -> None:
-        """One time scale per level above the bottom."""
+        """One time scale per level above the bottom; fewer hindsight windows than the bottom's time scale."""
         if len(self.time_scales) != self.levels - 1:
             key = f"{prefix}.time_scales" if prefix else "time_scales"
             example = ",".join(["25"] * (self.levels - 1))
@@ -45,6 +50,12 @@ class HierarchySettings:
             raise ConfigError(
                 f"{key}={list(self.time_scales)} needs {self.levels - 1} value(s) for {prefix}.levels={self.levels} "
                 f"(one H per level above the bottom); try {fix}"
+            )
+        if self.time_scales and self.hindsight_windows >= self.time_scales[0]:
+            key = f"{prefix}.hindsight_windows" if prefix else "hindsight_windows"
+            raise ConfigError(
+                f"{key}={self.hindsight_windows}: a subgoal of {self.time_scales[0]} steps has "
+                f"{self.time_scales[0] - 1} later start steps; choose {key} <= {self.time_scales[0] - 1}"
             )
 
     def check_goal_size(self, goal_dim: int) -> None:
@@ -85,8 +96,8 @@ def parse_hierarchy(values: Mapping[str, Any]) -> tuple[HierarchySettings, dict[
 
     Per-level overrides are written ``+hierarchy.algorithm.level<i>.<key>=<value>`` (``level0`` is the bottom);
     every other level keeps the ``algorithm.*`` values. A flat agent sets aside the time scales, the subgoal
-    offsets and the overrides of levels above the bottom, which an env's config may bring for its levels
-    (``env=AntFourRooms``).
+    offsets, the hindsight windows and the overrides of levels above the bottom, which an env's config may bring
+    for its levels (``env=AntFourRooms``).
 
     Raises:
         ConfigError: a bad setting, or an override of a level the agent does not have.
@@ -100,6 +111,8 @@ def parse_hierarchy(values: Mapping[str, Any]) -> tuple[HierarchySettings, dict[
         values.pop("time_scales", None)
     if flat or not values.get("subgoal_offset"):
         values.pop("subgoal_offset", None)  # an empty list: subgoals anywhere in the goal box
+    if flat:
+        values.pop("hindsight_windows", None)
     settings = parse(HierarchySettings, values, "hierarchy")
     if not isinstance(overrides, Mapping):
         raise ConfigError(f"hierarchy.algorithm must map level<i> to algorithm keys, e.g. {EXAMPLE}")

@@ -114,6 +114,16 @@ class LevelReplay:
         self.obs_norm.update(episode.observations)
         self.goal_norm.update(np.concatenate([episode.desired_goals, episode.achieved_goals]))
 
+    def store_windows(self, windows: list[Episode]) -> None:
+        """Keep a level's hindsight windows of one attempt (``ideas/hierarchy.py``), folded into the normalisers
+        in one update (all workers together)."""
+        if not windows:
+            return
+        for window in windows:
+            self.buffer.store(window)
+        self.obs_norm.update(np.concatenate([w.observations for w in windows]))
+        self.goal_norm.update(np.concatenate([g for w in windows for g in (w.desired_goals, w.achieved_goals)]))
+
     def inputs(self, observation: np.ndarray, goal: np.ndarray) -> np.ndarray:
         """The normalised network input (..., obs_dim + goal_dim) of observations and goals."""
         return np.concatenate([self.obs_norm(observation), self.goal_norm(goal)], axis=-1)
@@ -132,7 +142,7 @@ class LevelReplay:
     def _penalty_share(self, batch_size: int) -> int:
         if self.penalties is None or self.penalties.count == 0:
             return 0
-        kept = self.buffer.n_episodes * self.buffer.horizon
+        kept = self.buffer.n_transitions
         return int(self.rng.binomial(batch_size, self.penalties.count / (self.penalties.count + kept)))
 
     def normalizer_state(self) -> dict[str, torch.Tensor]:

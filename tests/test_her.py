@@ -62,6 +62,42 @@ def test_n_step_transitions_sum_the_discounted_rewards_and_bootstrap_m_steps_lat
     assert (batch.rewards > -1.75).mean() > 0.3  # relabelled goals reached within the three steps
 
 
+def shortened(episode: Episode, steps: int) -> Episode:
+    """The first ``steps`` steps of ``episode``."""
+    return Episode(episode.observations[: steps + 1], episode.achieved_goals[: steps + 1],
+                   episode.desired_goals[:steps], episode.actions[:steps])
+
+
+def test_a_shorter_episode_keeps_its_own_length_in_sampling_relabelling_and_n_step_returns():
+    buffer = HerReplayBuffer(100 * T, T, 2, 3, 1, 4, reward_fn, np.random.default_rng(0), n_step=3, gamma=0.5)
+    buffer.store(shortened(episode_with_step_ids(0), 4))
+    full = episode_with_step_ids(1)
+    full.observations += 100.0  # told apart from the short episode by its observations
+    buffer.store(full)
+    assert buffer.n_transitions == 4 + T
+    batch = buffer.sample(20_000)
+    short = batch.observations[:, 0] < 100.0
+    t = batch.observations[:, 0]
+    assert set(t[short]) == {0, 1, 2, 3}  # never a step past its end
+    assert np.all(batch.next_observations[short, 0] == np.minimum(t[short] + 3, 4))  # cut short at T_e = 4
+    relabelled = short & (batch.goals[:, 0] == 0.0)
+    assert batch.goals[relabelled, 1].max() == 4  # future goals up to its last achieved goal
+    assert short.mean() == pytest.approx(0.5, abs=0.02)  # episodes drawn uniformly, whatever their length
+
+
+def test_a_shorter_episode_keeps_its_length_through_a_checkpoint_and_a_longer_one_is_refused():
+    buffer = make_buffer(k=4)
+    buffer.store(shortened(episode_with_step_ids(0), 3))
+    restored = make_buffer(k=4)
+    restored.load_state_dict(buffer.state_dict())
+    assert restored.n_transitions == 3
+    assert set(restored.sample(1000).observations[:, 0]) == {0, 1, 2}
+    longer = episode_with_step_ids(0)
+    longer.actions = np.zeros((T + 1, 1), np.float32)
+    with pytest.raises(ValueError, match=f"an episode of {T + 1} steps does not fit a buffer of episodes of {T}"):
+        buffer.store(longer)
+
+
 def test_goal_episode_matches_transition_episode():
     buffer = make_buffer(k=1)
     for i in range(3):

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import re
 
+import gymnasium as gym
 import numpy as np
 import pytest
 import torch
@@ -27,6 +28,20 @@ def point_agent(test_rate: float = 0.0, her_k: int = 0, run: dict | None = None,
     hp = parse(SACHyperparameters, {"hidden": (8,), "batch_size": 4, "her_k": her_k, "buffer_size": 64}, "algorithm")
     hierarchy = HierarchySettings(2, (2,), test_rate, settings.get("noise", 0.0), settings.get("offset", ()))
     return build_levels(SAC, point_line.make, [hp, hp], parse(RunSettings, run or RUN, ""), hierarchy)
+
+
+def windowed_agent(windows: int, offset: tuple[float, ...] = (), run: dict | None = None) -> Framework:
+    """Two levels on a point line of 12 steps: the bottom gets H = 3 steps per subgoal, the top 4 subgoals, and
+    the top keeps ``windows`` hindsight windows per attempt."""
+    hp = parse(SACHyperparameters, {"hidden": (8,), "batch_size": 4, "her_k": 0, "buffer_size": 96}, "algorithm")
+    hierarchy = HierarchySettings(2, (3,), subgoal_offset=offset, hindsight_windows=windows)
+    point_line.make()  # registers the env
+
+    def make() -> gym.Env:
+        return gym.make(point_line.ID, max_episode_steps=12)
+
+    run_settings = parse(RunSettings, (run or RUN) | {"epoch_steps": 24}, "")
+    return build_levels(SAC, make, [hp, hp], run_settings, hierarchy)
 
 
 def script(level: Framework, explore: float, greedy: float) -> None:
@@ -101,6 +116,53 @@ def test_the_test_policy_proposes_relative_subgoals_from_where_each_one_starts()
         proposed.append(float(policy.subgoals[0][0]))
         obs, *_ = env.step(action)
     np.testing.assert_allclose(proposed, [0.15, 0.15, 0.35, 0.35], atol=1e-6)
+
+
+def test_hindsight_windows_cut_the_attempt_into_subgoals_from_later_start_steps():
+    agent = windowed_agent(windows=2)
+    bottom, top = agent.levels
+    script(bottom, explore=0.5, greedy=0.5)  # +0.05 per step: x_t = 0.05·t
+    script(top, explore=0.9, greedy=0.9)  # never reached: the hindsight actions are what was reached
+    record = agent.collect_episode()
+    (attempt,) = record.attempts[1]
+    np.testing.assert_allclose(attempt.actions[:, 0], [0.15, 0.3, 0.45, 0.6], atol=1e-6)
+    first, second = record.windows[1]  # start steps 1 and 2 of every subgoal of 3 steps
+    np.testing.assert_allclose(first.observations[:, 0], [0.05, 0.2, 0.35, 0.5], atol=1e-6)  # steps 1, 4, 7, 10
+    np.testing.assert_allclose(first.actions[:, 0], [0.2, 0.35, 0.5], atol=1e-6)  # one subgoal fewer
+    np.testing.assert_allclose(second.observations[:, 0], [0.1, 0.25, 0.4, 0.55], atol=1e-6)  # steps 2, 5, 8, 11
+    np.testing.assert_allclose(second.actions[:, 0], [0.25, 0.4, 0.55], atol=1e-6)
+    np.testing.assert_allclose(first.desired_goals[:, 0], [0.8, 0.8, 0.8])  # the attempt's goal
+    assert record.windows[0] == []  # the bottom has none
+
+
+def test_relative_hindsight_windows_are_offsets_from_each_window_step():
+    agent = windowed_agent(windows=1, offset=(0.3,))
+    bottom, top = agent.levels
+    script(bottom, explore=0.5, greedy=0.5)
+    script(top, explore=1.0, greedy=1.0)
+    (window,) = agent.collect_episode().windows[1]  # start step ⌊3/2⌋ = 1
+    np.testing.assert_allclose(window.actions[:, 0], [0.5, 0.5, 0.5], atol=1e-6)  # 0.15 reached of 0.3
+
+
+def test_hindsight_windows_are_replayed_but_leave_every_levels_update_count_as_hacs():
+    counts = []
+    for windows in (0, 2):
+        agent = windowed_agent(windows)
+        updates = {0: 0, 1: 0}
+        for level in agent.levels:
+            level.train = _counting(level.train, updates, level.space.index)
+        agent.learn()
+        counts.append(updates)
+        assert agent.levels[1].replay.buffer.n_transitions == 4 * (4 + 3 * windows)  # 4 episodes of 12 steps
+    assert counts[0] == counts[1] and counts[0][1] > 0
+
+
+def _counting(train, updates: dict[int, int], index: int):
+    def counted(batch):
+        updates[index] += 1
+        return train(batch)
+
+    return counted
 
 
 def test_subgoal_testing_acts_without_noise_below_and_penalises_a_miss_with_minus_h_and_no_bootstrap():
@@ -191,6 +253,18 @@ def test_a_two_level_agent_resumed_from_its_training_state_continues_exactly():
     assert [{k: m[k] for k in untimed[i]} for i, m in enumerate(again)] == untimed
 
 
+def test_an_agent_with_hindsight_windows_resumed_from_its_training_state_continues_exactly():
+    whole = windowed_agent(2).learn()
+    first = windowed_agent(2, run=RUN | {"n_epochs": 1})
+    first.learn()
+    state = first.training_state(include_buffer=True)
+    resumed = windowed_agent(2)
+    resumed.load_training_state(state)
+    again = resumed.learn()
+    assert [m["level1/critic_loss"] for m in again] == [m["level1/critic_loss"] for m in whole]
+    assert [m["test/success_rate"] for m in again] == [m["test/success_rate"] for m in whole]
+
+
 def test_a_flat_agent_is_one_level_acting_for_the_whole_episode():
     agent = make_agent(*TINY)
     assert agent.levels == [agent] and agent.space.horizon == agent.envs.episode_steps == 50
@@ -254,6 +328,9 @@ def test_per_level_algorithm_overrides_change_only_their_level():
         (("hierarchy.levels=9",), "hierarchy.levels=9 is out of range"),
         (("hierarchy.levels=2", "hierarchy.time_scales=[2]", "hierarchy.subgoal_offset=[0.0]"),
          "hierarchy.subgoal_offset=[0.0] is out of range"),
+        (("hierarchy.levels=2", "hierarchy.time_scales=[5]", "hierarchy.hindsight_windows=5"),
+         "hierarchy.hindsight_windows=5: a subgoal of 5 steps has 4 later start steps; choose "
+         "hierarchy.hindsight_windows <= 4"),
     ],
 )
 def test_bad_hierarchy_settings_are_one_line(overrides, message):
