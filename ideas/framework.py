@@ -76,7 +76,8 @@ class Framework(abc.ABC):
         self.rng = level.rng
         self.obs_dim, self.goal_dim, self.act_dim = self.space.obs_dim, self.space.goal_dim, self.space.act_dim
         self.input_dim = self.obs_dim + self.goal_dim
-        self.replay = LevelReplay(self.space, hp, level.rng, self.device)
+        windows = level.hierarchy.hindsight_windows if self.space.index > 0 else 0
+        self.replay = LevelReplay(self.space, hp, level.rng, self.device, windows)
         # The levels bottom-up (this one last); only the top level runs episodes and the loop.
         self.levels: list[Framework] = [*(level.below.levels if level.below else []), self]
         self.envs = level.envs

@@ -83,10 +83,14 @@ class LevelReplay:
     """Everything a level remembers: HER episodes, normaliser statistics and, above the bottom of a hierarchy,
     subgoal-test penalties."""
 
-    def __init__(self, space: LevelSpace, hp: Any, rng: np.random.Generator, device: torch.device) -> None:
-        """``hp`` holds the framework's replay settings (:class:`~ideas.framework.FrameworkHyperparameters`)."""
+    def __init__(self, space: LevelSpace, hp: Any, rng: np.random.Generator, device: torch.device,
+                 windows: int = 0) -> None:
+        """``hp`` holds the framework's replay settings (:class:`~ideas.framework.FrameworkHyperparameters`);
+        ``windows``: the hindsight windows the level keeps per attempt (``hierarchy.hindsight_windows``)."""
         self.rng = rng
         self.device = device
+        # The share of the kept transitions that start where the level proposed a subgoal: H of H + n·(H - 1).
+        self.proposed_share = space.horizon / (space.horizon + windows * (space.horizon - 1))
         self.obs_norm = RunningNormalizer(space.obs_dim, clip=hp.norm_clip)
         self.goal_norm = RunningNormalizer(space.goal_dim, clip=hp.norm_clip)
         self.buffer = HerReplayBuffer(
@@ -129,8 +133,9 @@ class LevelReplay:
         return np.concatenate([self.obs_norm(observation), self.goal_norm(goal)], axis=-1)
 
     def sample(self, batch_size: int) -> Batch:
-        """A relabelled, normalised batch; subgoal-test penalties take their share of it (their count over all
-        transitions kept), so they are replayed as often as every other transition."""
+        """A relabelled, normalised batch; subgoal-test penalties take their share of it (their count over the
+        transitions kept from subgoals the level proposed, hindsight windows aside), so they are replayed as often
+        as each of those, and hindsight windows add variety to the rest of the batch without outweighing them."""
         t = self.buffer.sample(batch_size - self._penalty_share(batch_size))
         if self.penalties is not None and len(t.rewards) < batch_size:
             t = _joined(t, self.penalties.sample(batch_size - len(t.rewards), self.rng))
@@ -142,7 +147,7 @@ class LevelReplay:
     def _penalty_share(self, batch_size: int) -> int:
         if self.penalties is None or self.penalties.count == 0:
             return 0
-        kept = self.buffer.n_transitions
+        kept = self.buffer.n_transitions * self.proposed_share
         return int(self.rng.binomial(batch_size, self.penalties.count / (self.penalties.count + kept)))
 
     def normalizer_state(self) -> dict[str, torch.Tensor]:

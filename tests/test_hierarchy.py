@@ -30,11 +30,12 @@ def point_agent(test_rate: float = 0.0, her_k: int = 0, run: dict | None = None,
     return build_levels(SAC, point_line.make, [hp, hp], parse(RunSettings, run or RUN, ""), hierarchy)
 
 
-def windowed_agent(windows: int, offset: tuple[float, ...] = (), run: dict | None = None) -> Framework:
+def windowed_agent(windows: int, offset: tuple[float, ...] = (), run: dict | None = None,
+                   test_rate: float = 0.3) -> Framework:
     """Two levels on a point line of 12 steps: the bottom gets H = 3 steps per subgoal, the top 4 subgoals, and
     the top keeps ``windows`` hindsight windows per attempt."""
     hp = parse(SACHyperparameters, {"hidden": (8,), "batch_size": 4, "her_k": 0, "buffer_size": 96}, "algorithm")
-    hierarchy = HierarchySettings(2, (3,), subgoal_offset=offset, hindsight_windows=windows)
+    hierarchy = HierarchySettings(2, (3,), test_rate, subgoal_offset=offset, hindsight_windows=windows)
     point_line.make()  # registers the env
 
     def make() -> gym.Env:
@@ -142,6 +143,17 @@ def test_relative_hindsight_windows_are_offsets_from_each_window_step():
     script(top, explore=1.0, greedy=1.0)
     (window,) = agent.collect_episode().windows[1]  # start step ⌊3/2⌋ = 1
     np.testing.assert_allclose(window.actions[:, 0], [0.5, 0.5, 0.5], atol=1e-6)  # 0.15 reached of 0.3
+
+
+def test_hindsight_windows_leave_the_penalties_share_of_a_batch_as_without_them():
+    agent = windowed_agent(windows=2, test_rate=1.0)
+    bottom, top = agent.levels
+    script(bottom, explore=1.0, greedy=0.5)
+    script(top, explore=0.9, greedy=0.9)  # never reached: 4 penalties beside 4 proposed and 6 window transitions
+    agent.remember(agent.collect_episode())
+    assert top.replay.buffer.n_transitions == 10 and top.replay.penalties.count == 4
+    penalised = top.replay.sample(4000).discounts == 0.0
+    assert 0.45 < float(penalised.float().mean()) < 0.55  # 4 of 4 + 4, as with no windows
 
 
 def test_hindsight_windows_are_replayed_but_leave_every_levels_update_count_as_hacs():
