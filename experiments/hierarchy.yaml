@@ -8,17 +8,24 @@
 # 1.5 m (x, y) and 0.25 m (z) of the torso (`hierarchy.subgoal_offset`), in a box of the heights of a standing
 # ant, and 5 updates per subgoal for the upper level (100 per episode; 10 at the bottom's 0.5 per transition).
 # Seed 1 is a development seed, so AntReach is judged on seeds 2-4.
+# Revised a second time, after `sac-levels2`'s AntReach seed 2 had run (final test success 0.10, exported) and
+# before any run of the configurations added: the development run G2 on seed 1 (docs/tuning.md) gave the upper
+# level hindsight windows (`hierarchy.hindsight_windows: 24`, every later start step of a subgoal, 476 upper-level
+# transitions per episode instead of 20) and reached test success 0.45 and 0.40 at 40,000 and 50,000 env steps,
+# where every earlier two-level run stood at 0.00-0.05. The configurations with windows (`…-levels2w`) replace
+# `sac-levels2` wherever it had not run: its AntReach seeds 3-4 are not run, and seed 2 stays reported beside them.
 # The comparisons:
-#   - AntReach (the default task and budget, 150,000 env steps): `sac-levels2` (two levels, 25 env steps per
-#     subgoal, 20 subgoals per episode), seeds 2-4. Target: IQM of final test success >= 0.8, so levels cost
-#     little where they are not needed. The flat reference is the curious_sac study's `sac` on AntReach (five
+#   - AntReach (the default task and budget, 150,000 env steps): `sac-levels2w` (two levels, 25 env steps per
+#     subgoal, 20 subgoals per episode, hindsight windows), seeds 2-4. Target: IQM of final test success >= 0.8,
+#     so levels cost little where they are not needed. `sac-levels2` (no windows, HAC's one transition per
+#     subgoal), seed 2 only, beside it without a comparison. The flat reference is the curious_sac study's `sac` on AntReach (five
 #     seeds, IQM 0.87, the same settings as pinned here, in bf16 on the machine they ran on); those runs predate
 #     the algorithm.clip_target key, so the study tool cannot reuse them here, and they are not rerun.
-#   - AntFourRooms (500,000 env steps, the env's defaults: two levels of 25 steps per subgoal, γ 0.99):
-#     `sac-levels2` against flat `sac-flat` on seeds 1-3 (target: levels=2 IQM >= 0.6; the verdict is the IQM
-#     difference with its 95 % bootstrap interval and the exact Mann-Whitney test), and the curious hierarchy:
-#     `variance_sac-levels2` against `sac-levels2` on seeds 1-5 each (sac-levels2's seeds 1-3 count for both).
-#     No AntFourRooms run was made while the settings were developed.
+#   - AntFourRooms (500,000 env steps, the env's defaults: two levels of 25 steps per subgoal with hindsight
+#     windows, γ 0.99): `sac-levels2w` against flat `sac-flat` on seeds 1-3 (target: levels=2 IQM >= 0.6; the
+#     verdict is the IQM difference with its 95 % bootstrap interval and the exact Mann-Whitney test), and the
+#     curious hierarchy: `variance_sac-levels2w` against `sac-levels2w` on seeds 1-5 each (sac-levels2w's seeds
+#     1-3 count for both). No AntFourRooms run was made while the settings were developed.
 # Seeds of different configurations are not paired.
 name: hierarchy
 seeds: [1, 2, 3]
@@ -43,7 +50,9 @@ environments:
     algorithm.random_eps: 0.0
     algorithm.her_priority: uniform
     algorithm.n_step: 1
-    configurations: [sac-levels2]
+    configurations: [sac-levels2, sac-levels2w]
+    seeds_per_configuration:
+      sac-levels2: [2]      # replaced by sac-levels2w after seed 2 (see the top)
   AntFourRooms:             # the env's defaults (ideas/conf/env/AntFourRooms.yaml), pinned
     env.door_width: 2.0
     env.distance_threshold: 0.4
@@ -56,19 +65,23 @@ environments:
     algorithm.gamma: 0.99
     algorithm.batch_size: 512
     algorithm.updates_per_step: 0.5
-    configurations: [sac-flat, sac-levels2, variance_sac-levels2]
+    configurations: [sac-flat, sac-levels2w, variance_sac-levels2w]
     seeds_per_configuration:
-      sac-levels2: [1, 2, 3, 4, 5]
-      variance_sac-levels2: [1, 2, 3, 4, 5]
+      sac-levels2w: [1, 2, 3, 4, 5]
+      variance_sac-levels2w: [1, 2, 3, 4, 5]
 comparisons:
-  primary: {configuration: sac-levels2, reference: sac-flat}
+  primary: {configuration: sac-levels2w, reference: sac-flat}
   secondary:
-    - {configuration: variance_sac-levels2, reference: sac-levels2}
+    - {configuration: variance_sac-levels2w, reference: sac-levels2w}
 configurations:             # the levels' settings AntReach's and AntFourRooms' configs bring, pinned
   sac-levels2:
     {algorithm: sac, hierarchy.levels: 2, hierarchy.time_scales: [25], hierarchy.subgoal_offset: [1.5, 1.5, 0.25],
-     hierarchy.algorithm.level1.updates_per_step: 5}
+     hierarchy.hindsight_windows: 0, hierarchy.algorithm.level1.updates_per_step: 5}
+  sac-levels2w:
+    {algorithm: sac, hierarchy.levels: 2, hierarchy.time_scales: [25], hierarchy.subgoal_offset: [1.5, 1.5, 0.25],
+     hierarchy.hindsight_windows: 24, hierarchy.algorithm.level1.updates_per_step: 5}
   sac-flat:     {algorithm: sac, hierarchy.levels: 1}
-  variance_sac-levels2:
+  variance_sac-levels2w:
     {algorithm: variance_sac, hierarchy.levels: 2, hierarchy.time_scales: [25],
-     hierarchy.subgoal_offset: [1.5, 1.5, 0.25], hierarchy.algorithm.level1.updates_per_step: 5}
+     hierarchy.subgoal_offset: [1.5, 1.5, 0.25], hierarchy.hindsight_windows: 24,
+     hierarchy.algorithm.level1.updates_per_step: 5}

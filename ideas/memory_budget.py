@@ -46,10 +46,11 @@ class MemoryNeed:
 
 def replay_bytes(capacity: int, horizon: int, sizes: SpaceSizes) -> int:
     """The bytes of ``HerReplayBuffer(capacity, horizon, ...)``'s arrays: per stored episode T + 1 observations
-    and achieved goals, T desired goals and actions (float32), and one float64 energy per xyz point of a goal."""
+    and achieved goals, T desired goals and actions (float32), one float64 energy per xyz point of a goal and
+    the episode's length (int64)."""
     episodes = max(1, capacity // horizon)
     per_episode = FLOAT32 * ((horizon + 1) * (sizes.observation + sizes.goal) + horizon * (sizes.goal + sizes.action))
-    return episodes * (per_episode + FLOAT64 * (sizes.goal // 3))
+    return episodes * (per_episode + FLOAT64 * (sizes.goal // 3 + 1))
 
 
 def mlp_parameters(layer_sizes: Sequence[int]) -> int:

@@ -305,7 +305,7 @@ def test_a_flat_agents_episode_is_the_plain_goal_env_loop():
 
 def test_ant_four_rooms_brings_two_levels_and_levels_1_trains_it_flat():
     spec = compose_spec("env=AntFourRooms")
-    assert spec.hierarchy == HierarchySettings(2, (25,), subgoal_offset=(1.5, 1.5, 0.25))
+    assert spec.hierarchy == HierarchySettings(2, (25,), subgoal_offset=(1.5, 1.5, 0.25), hindsight_windows=24)
     assert [hp.updates_per_step for hp in spec.level_hps] == [0.5, 5.0]
     flat = compose_spec("env=AntFourRooms", "hierarchy.levels=1")
     assert flat.hierarchy == HierarchySettings() and len(flat.level_hps) == 1

@@ -41,7 +41,7 @@ def test_declared_space_sizes_are_the_built_envs(name, overrides):
 def test_replay_estimate_is_what_the_buffer_allocates():
     sizes = SpaceSizes(42, 9, 4)
     buffer = HerReplayBuffer(1_030, 100, *sizes, her_k=4, reward_fn=None, rng=np.random.default_rng(0))
-    assert replay_bytes(1_030, 100, sizes) == buffer.nbytes + buffer.energy.nbytes
+    assert replay_bytes(1_030, 100, sizes) == buffer.nbytes + buffer.energy.nbytes + buffer.lengths.nbytes
 
 
 def test_network_parameters_are_those_of_the_actor_and_critics():
@@ -64,7 +64,7 @@ def test_a_buffer_beyond_the_memory_is_refused_with_the_size_that_fits(machine):
     with pytest.raises(ConfigError) as refused:
         compose_spec(HUGE_BUFFER)
     message = str(refused.value)
-    head = "algorithm.buffer_size=1000000000000 needs at least 73.9 TiB of memory (replay buffer 73.9 TiB, networks "
+    head = "algorithm.buffer_size=1000000000000 needs at least 74 TiB of memory (replay buffer 74 TiB, networks "
     assert message.startswith(head) and "but this machine has 16 GiB available; lower it to " in message, message
     fits = int(message.rsplit("lower it to ", 1)[1].split()[0])
     compose_spec(f"algorithm.buffer_size={fits}")
@@ -122,7 +122,7 @@ def test_a_hierarchys_estimate_is_what_every_level_allocates():
     allocated = 0
     for level in agent.levels:
         replay = level.replay
-        allocated += replay.buffer.nbytes + replay.buffer.energy.nbytes
+        allocated += replay.buffer.nbytes + replay.buffer.energy.nbytes + replay.buffer.lengths.nbytes
         if replay.penalties is not None:
             allocated += sum(a.nbytes for a in (replay.penalties.observations, replay.penalties.goals,
                                                 replay.penalties.actions))

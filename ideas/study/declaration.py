@@ -220,15 +220,16 @@ def resolve_study_path(name_or_path: str, folder: Path) -> Path:
     return path if path.suffix in (".yaml", ".yml") else folder / f"{name_or_path}.yaml"
 
 
-# Params a flat run does not log (``RunSpec.hierarchy_params``), with the value a flat run has.
-FLAT_RUN_PARAMS = {"hierarchy.levels": "1"}
+# Params a run may not have logged, with the value it ran with: a flat run logs no ``hierarchy.*`` params
+# (``RunSpec.hierarchy_params``), and a run of several levels from before hindsight windows had none.
+UNLOGGED_PARAMS = {"hierarchy.levels": "1", "hierarchy.hindsight_windows": "0"}
 
 
 def matches(params: dict[str, str], overrides: dict[str, Any]) -> bool:
     """Whether an MLflow run's params agree with ``overrides`` (group choices compare with ``<group>.name``; a
     key added with ``+``, such as ``+hierarchy.algorithm.level1.lam``, is logged without it; a run without
-    ``hierarchy.*`` params was a flat agent)."""
-    params = FLAT_RUN_PARAMS | params
+    ``hierarchy.*`` params was a flat agent, one without ``hierarchy.hindsight_windows`` had none)."""
+    params = UNLOGGED_PARAMS | params
     for key, value in overrides.items():
         param_key = f"{key}.name" if key in ("algorithm", "env") else key.removeprefix("+")
         if param_key not in params or not _same(params[param_key], value):

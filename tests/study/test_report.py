@@ -168,6 +168,15 @@ def test_a_run_without_hierarchy_params_was_a_flat_agent():
     assert not matches(two, {"hierarchy.levels": 1})
 
 
+def test_a_two_level_run_from_before_hindsight_windows_had_none():
+    earlier = {"algorithm.name": "sac", "hierarchy.levels": "2", "hierarchy.time_scales": "[25]"}
+    assert matches(earlier, {"hierarchy.levels": 2, "hierarchy.hindsight_windows": 0})
+    assert not matches(earlier, {"hierarchy.levels": 2, "hierarchy.hindsight_windows": 24})
+    windowed = earlier | {"hierarchy.hindsight_windows": "24"}
+    assert matches(windowed, {"hierarchy.hindsight_windows": 24})
+    assert not matches(windowed, {"hierarchy.hindsight_windows": 0})
+
+
 def test_a_per_level_override_matches_the_param_it_is_logged_as():
     params = {"algorithm.name": "sac", "hierarchy.levels": "2", "hierarchy.algorithm.level1.updates_per_step": "5.0"}
     assert matches(params, {"+hierarchy.algorithm.level1.updates_per_step": 5})

@@ -21,4 +21,5 @@ hierarchy:                  # the task levels are for (HAC's Ant Four Rooms); hi
   levels: 2
   time_scales: [25]         # 20 subgoals of 25 steps; a scripted trot covers 2-3 m in 13-19 steps
   subgoal_offset: [1.5, 1.5, 0.25]                # AntReach's, for the same ant and time scale
+  hindsight_windows: 24                           # AntReach's: every later start step of a subgoal
   algorithm: {level1: {updates_per_step: 5}}     # AntReach's: 100 upper-level updates per episode

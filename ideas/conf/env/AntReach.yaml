@@ -22,6 +22,8 @@ algorithm:
 hierarchy:                  # for hierarchy.levels=2 hierarchy.time_scales=[25]; a flat agent (the default) sets them aside
   subgoal_offset: [1.5, 1.5, 0.25]  # at levels >= 2: a subgoal within 1.5 m (x, y), 0.25 m (z) of the torso, what a
                                     # lower level learns to walk in 25 steps (docs/tuning.md, "Agents of two levels")
+  hindsight_windows: 24    # the upper level also learns from every later start step of a subgoal: 476 transitions
+                            # per episode instead of 20 (first test success at 40,000 env steps on seed 1, not 0.05)
   algorithm:
     level1:
-      updates_per_step: 5   # per subgoal: 100 updates per episode for the upper level's 20 transitions (0.5 gave 10)
+      updates_per_step: 5   # per subgoal: 100 updates per episode for the upper level's 20 subgoals (0.5 gave 10)
