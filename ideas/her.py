@@ -220,9 +220,8 @@ class HerReplayBuffer:
     def _discounted_rewards(self, ep: np.ndarray, t: np.ndarray, steps: np.ndarray, goals: np.ndarray) -> np.ndarray:
         """(B,) Σ_{i<m} γ^i·r(achieved_{t+i+1}, goal) for m = ``steps`` (B,)."""
         total = np.zeros(len(t), np.float64)
-        length = self.lengths[ep]
         for i in range(int(steps.max(initial=0))):  # a batch may be all subgoal-test penalties
-            reached = np.minimum(t + i + 1, length)
+            reached = np.minimum(t + i + 1, self.horizon)  # steps past an episode's end are masked out below
             reward = np.asarray(self.reward_fn(self.achieved_goals[ep, reached], goals), np.float64)
             total += np.where(i < steps, self.gamma**i * reward, 0.0)
         return total

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from itertools import pairwise
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -135,9 +134,9 @@ class EpisodeRunner:
         for start in (j * every // (n + 1) for j in range(1, n + 1)):
             points = np.arange(start, len(observations), every)  # H points, H - 1 subgoals
             reached = achieved[points]
-            actions = [space.subgoal_action(end, origin) for origin, end in pairwise(reached)]
+            actions = space.subgoal_action(reached[1:], reached[:-1])  # (H - 1, goal_dim)
             desired = np.repeat(np.asarray(goal, np.float32)[None], len(actions), axis=0)
-            windows.append(Episode(observations[points], reached, desired, np.asarray(actions, np.float32)))
+            windows.append(Episode(observations[points], reached, desired, actions))
         return windows
 
     def _subgoal_step(self, index: int, obs: Observation, goal: np.ndarray, stepper: _Stepper, noise: bool,

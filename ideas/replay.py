@@ -115,18 +115,21 @@ class LevelReplay:
     def store(self, episode: Episode) -> None:
         """Keep one episode (an attempt, in a hierarchy) and fold it into the normalisers (all workers together)."""
         self.buffer.store(episode)
-        self.obs_norm.update(episode.observations)
-        self.goal_norm.update(np.concatenate([episode.desired_goals, episode.achieved_goals]))
+        self._normalise([episode])
 
     def store_windows(self, windows: list[Episode]) -> None:
-        """Keep a level's hindsight windows of one attempt (``ideas/hierarchy.py``), folded into the normalisers
+        """Keep a level's hindsight windows of one episode (``ideas/hierarchy.py``), folded into the normalisers
         in one update (all workers together)."""
         if not windows:
             return
         for window in windows:
             self.buffer.store(window)
-        self.obs_norm.update(np.concatenate([w.observations for w in windows]))
-        self.goal_norm.update(np.concatenate([g for w in windows for g in (w.desired_goals, w.achieved_goals)]))
+        self._normalise(windows)
+
+    def _normalise(self, episodes: list[Episode]) -> None:
+        """Fold the observations and goals of ``episodes`` into the normalisers (all workers together)."""
+        self.obs_norm.update(np.concatenate([e.observations for e in episodes]))
+        self.goal_norm.update(np.concatenate([g for e in episodes for g in (e.desired_goals, e.achieved_goals)]))
 
     def inputs(self, observation: np.ndarray, goal: np.ndarray) -> np.ndarray:
         """The normalised network input (..., obs_dim + goal_dim) of observations and goals."""
