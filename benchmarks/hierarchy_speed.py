@@ -1,14 +1,15 @@
 """Hierarchy cost: training env steps per second of a two-level agent against the flat agent on the same env.
 
-    python benchmarks/hierarchy_speed.py [--env AntReach] [--time-scale 25] [--episodes 2] [--repetitions 5]
+    python benchmarks/hierarchy_speed.py [--env AntReach] [--time-scale 25] [--episodes 2] [--repetitions 3]
 
 The agents run the framework's own training step (an exploring episode through every level, then each
 level's owed updates), interleaved in one process, with a warm buffer, one torch thread; the table gives the
-medians and the ratios. The two-level agents differ only in the upper level's ``updates_per_step`` (per
-subgoal, its own transition): the env's setting, and the bottom level's rate. A level above the bottom acts
-once per H env steps, so at the bottom's rate it trains on about 1/H as many transitions and the ratio stays
-near 1; AntReach's and AntFourRooms' configs give the upper level more updates than that, since it learned too
-slowly without them (docs/tuning.md, "Agents of two levels"). Prints a markdown table and writes it to
+medians and the ratios. The two-level agents differ in the upper level's ``updates_per_step`` (per
+subgoal, its own transition: the bottom level's rate, then the env's setting) and in its hindsight windows
+(none, then the env's setting). A level above the bottom acts once per H env steps, so at the bottom's rate it
+trains on about 1/H as many transitions and the ratio stays near 1; AntReach's and AntFourRooms' configs give
+the upper level more updates than that and hindsight windows, since it learned too slowly without them
+(docs/tuning.md, "Agents of two levels"). Prints a markdown table and writes it to
 ``benchmarks/results/hierarchy_speed.md``.
 """
 
@@ -45,6 +46,16 @@ def steps_per_second(agent: Framework, episodes: int) -> float:
     return episodes * agent.envs.episode_steps / (time.perf_counter() - start)
 
 
+def two_level_name(agent: Framework, time_scale: int) -> str:
+    """A table row's name: the time scale, both levels' update rates and the upper level's hindsight windows."""
+    bottom, top = (level.hp.updates_per_step for level in agent.levels)
+    windows = agent.episodes.settings.hindsight_windows
+    return (
+        f"two levels (time_scales=[{time_scale}]): {bottom} updates per env step, {top} per subgoal, "
+        f"{windows} hindsight windows"
+    )
+
+
 def cpu_name() -> str:
     """The CPU model ``lscpu`` reports."""
     out = subprocess.run(["lscpu"], capture_output=True, text=True, check=False).stdout
@@ -56,18 +67,17 @@ def main() -> None:
     parser.add_argument("--env", default="AntReach")
     parser.add_argument("--time-scale", type=int, default=25)
     parser.add_argument("--episodes", type=int, default=2)
-    parser.add_argument("--repetitions", type=int, default=5)
+    parser.add_argument("--repetitions", type=int, default=3)
     args = parser.parse_args()
     torch.set_num_threads(1)
     flat = agent_for(args.env, [])
     levels = ["hierarchy.levels=2", f"hierarchy.time_scales=[{args.time_scale}]"]
+    no_windows = "hierarchy.hindsight_windows=0"
     bottom_rate = f"++hierarchy.algorithm.level1.updates_per_step={flat.hp.updates_per_step}"
     agents = {"flat (hierarchy.levels=1)": flat}
-    for overrides in (levels, [*levels, bottom_rate]):
+    for overrides in ([*levels, no_windows, bottom_rate], [*levels, no_windows], levels):
         agent = agent_for(args.env, overrides)
-        bottom, top = (level.hp.updates_per_step for level in agent.levels)
-        name = f"two levels (time_scales=[{args.time_scale}]): {bottom} updates per env step, {top} per subgoal"
-        agents[name] = agent
+        agents[two_level_name(agent, args.time_scale)] = agent
     rates: dict[str, list[float]] = {name: [] for name in agents}
     for _ in range(args.repetitions):
         for name, agent in agents.items():
