@@ -75,7 +75,8 @@ class HierarchySettings:
         """Actions per attempt of each level, bottom-up, for an env episode of ``episode_steps`` steps.
 
         Raises:
-            ConfigError: the episode is not a whole number of the top level's subgoals.
+            ConfigError: the episode is not a whole number of the top level's subgoals, or hindsight windows
+                for a top level that proposes one subgoal per episode (its windows would hold none).
         """
         product = 1
         for h in self.time_scales:
@@ -88,6 +89,12 @@ class HierarchySettings:
             )
         if self.levels == 1:
             return (episode_steps,)
+        if self.hindsight_windows and episode_steps == product:
+            raise ConfigError(
+                f"hierarchy.hindsight_windows={self.hindsight_windows}: with hierarchy.time_scales="
+                f"{list(self.time_scales)} the top level proposes one subgoal per episode of {episode_steps} steps, "
+                f"so a window holds no subgoal; set hierarchy.hindsight_windows=0 or shorter time scales"
+            )
         return (*self.time_scales, episode_steps // product)
 
 

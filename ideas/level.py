@@ -99,7 +99,12 @@ class LevelSpace:
 
     def subgoal_action(self, subgoal: np.ndarray, origin: np.ndarray) -> np.ndarray:
         """The action in [-1, 1] that :meth:`subgoal` maps onto ``subgoal`` from ``origin`` (clipped when it
-        lies beyond the offsets). Hindsight action transitions use it for the subgoal actually reached."""
+        lies beyond the offsets). Hindsight action transitions use it for the subgoal actually reached.
+
+        A level below that went further than the offsets allow gets the nearest action the policy can propose,
+        as HIRO clips its relabelled goals to the goal range. In 4 exploring episodes of AntReach's development
+        run (seed 1 at 62,000 env steps, docs/tuning.md) 9 % of the upper level's attempts and 11 % of its
+        hindsight windows' subgoals ended further than the offsets allow, by a median factor of 1.13."""
         if self.subgoal_offset is None:
             return self.from_box(subgoal)
         return np.clip((subgoal - origin) / self.subgoal_offset, -1.0, 1.0).astype(np.float32)

@@ -36,7 +36,11 @@ class Batch(NamedTuple):
 
 class SubgoalPenalties:
     """HAC's subgoal-test transitions of one level: (state, goal, missed subgoal) in a ring buffer; each is
-    replayed with reward -H and no bootstrap, so the level learns which subgoals the levels below cannot reach."""
+    replayed with reward -H and no bootstrap, so the level learns which subgoals the levels below cannot reach.
+
+    The ring keeps the latest ``capacity`` penalties. HAC keeps them in the level's one buffer, where they leave
+    with the episodes they came from; here they leave on their own schedule, which differs only once the HER
+    buffer is full and overwrites its oldest episodes."""
 
     def __init__(self, capacity: int, obs_dim: int, goal_dim: int, act_dim: int, penalty: float) -> None:
         self.penalty = penalty
@@ -136,9 +140,11 @@ class LevelReplay:
         return np.concatenate([self.obs_norm(observation), self.goal_norm(goal)], axis=-1)
 
     def sample(self, batch_size: int) -> Batch:
-        """A relabelled, normalised batch; subgoal-test penalties take their share of it (their count over the
-        transitions kept from subgoals the level proposed, hindsight windows aside), so they are replayed as often
-        as each of those, and hindsight windows add variety to the rest of the batch without outweighing them."""
+        """A relabelled, normalised batch; subgoal-test penalties take the share of it they would take without
+        hindsight windows (their count over the penalties and the transitions kept from subgoals the level
+        proposed), and the rest is drawn from every kept transition, windows included. With n windows of an
+        attempt of H subgoals, a penalty is therefore replayed (H + n·(H - 1)) / H times as often as a proposed
+        transition: windows add variety to the rest of the batch without diluting the penalties."""
         t = self.buffer.sample(batch_size - self._penalty_share(batch_size))
         if self.penalties is not None and len(t.rewards) < batch_size:
             t = _joined(t, self.penalties.sample(batch_size - len(t.rewards), self.rng))

@@ -343,6 +343,9 @@ def test_per_level_algorithm_overrides_change_only_their_level():
         (("hierarchy.levels=2", "hierarchy.time_scales=[5]", "hierarchy.hindsight_windows=5"),
          "hierarchy.hindsight_windows=5: a subgoal of 5 steps has 4 later start steps; choose "
          "hierarchy.hindsight_windows <= 4"),
+        (("hierarchy.levels=2", "hierarchy.time_scales=[50]", "hierarchy.hindsight_windows=1"),
+         "hierarchy.hindsight_windows=1: with hierarchy.time_scales=[50] the top level proposes one subgoal per "
+         "episode of 50 steps, so a window holds no subgoal; set hierarchy.hindsight_windows=0"),
     ],
 )
 def test_bad_hierarchy_settings_are_one_line(overrides, message):
