@@ -1,7 +1,9 @@
 """Episodes through the levels of an agent, with HAC's three kinds of transitions (Levy et al., ICLR 2019).
 
 Level i > 0 proposes a subgoal and gives level i - 1 exactly H_i actions to reach it; the bottom level acts
-in the env. From every attempt the runner records, per level:
+in the env. Unlike HAC, an attempt does not end early when its subgoal is reached: a subgoal counts as reached
+where the attempt ends, so the level below learns to reach it and stay, and every level's attempts have one
+length. From every attempt the runner records, per level:
 
 * **hindsight action transitions**: an upper level's action is the subgoal it proposed if the level below
   reached it, otherwise the subgoal the level below actually reached, so the upper level learns as if the
