@@ -22,7 +22,7 @@ common:
   env.n_blocks: 1
   env.gripper_goal: above
   n_epochs: 40
-  epoch_steps: 5000         # 200,000 env steps (~1 h beside a second run in fp32)
+  epoch_steps: 5000         # 200,000 env steps (fp32 beside a second run: ~1 h on a Xeon with AVX-512 BF16, 2.5-3 h on a Xeon @ 2.00 GHz without it)
   eval_episodes: 20
   precision: fp32
   algorithm.gamma: 0.98

@@ -17,8 +17,9 @@ length. From every attempt the runner records, per level:
 With ``hindsight_windows`` = n > 0 an upper level also keeps **hindsight windows** of each attempt: the same
 env steps cut into subgoals that start n later steps of the level below (evenly spaced within a subgoal),
 each window's actions the subgoals reached from its start points. They are hindsight action transitions the
-level did not propose, so a level above the bottom learns from up to H times as many transitions per episode;
-they are stored but not counted as new transitions, so the levels' update counts stay HAC's.
+level did not propose, so a level above the bottom learns from up to ``time_scales[0]`` times as many
+transitions per episode; they are stored but not counted as new transitions, so the levels' update counts stay
+HAC's.
 
 A flat agent (one level) is the bottom level acting for the whole episode: the same episodes as ever.
 """
