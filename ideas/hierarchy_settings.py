@@ -22,7 +22,7 @@ class HierarchySettings:
         1, "levels of the agent (1: flat; 2+: HAC subgoals, each level trained by the plugin)", low=1, high=MAX_LEVELS
     )
     time_scales: tuple[int, ...] = hyper(
-        (), "H of each level above the bottom, bottom-up: actions of the level below per subgoal (unused at levels=1)",
+        (), "actions of the level below per subgoal, one per level above the bottom, bottom-up (unused at levels=1)",
         low=2,
     )
     subgoal_test_rate: float = hyper(

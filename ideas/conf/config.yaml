@@ -23,8 +23,8 @@ checkpoint:
 resume: null             # a run directory or MLflow run id to continue
 hierarchy:                 # HAC levels (ideas/hierarchy.py); an env's config may bring them (env=AntFourRooms)
   levels: 1                # 1: a flat agent
-  time_scales: []          # H of each level above the bottom, bottom-up, e.g. [25] with levels=2
-  subgoal_test_rate: 0.3   # levels below try a subgoal without exploration noise; a miss costs the proposer -H
+  time_scales: []          # actions of the level below per subgoal, one per level above the bottom, bottom-up: [25]
+  subgoal_test_rate: 0.3   # levels below try a subgoal without exploration noise; a miss costs the proposer -H (H: its subgoals per attempt)
   subgoal_noise: 0.1       # std of the Gaussian noise on training subgoals (policy units, [-1, 1])
   subgoal_offset: []       # per goal coordinate, how far from the achieved goal a subgoal may be; []: anywhere
   hindsight_windows: 0     # an upper level also learns from its attempts cut at that many later steps; 0: HAC's
