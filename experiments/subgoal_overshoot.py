@@ -43,8 +43,9 @@ def main() -> None:
         if not episodes:
             continue
         factors = reach_factors(episodes, offset)
-        beyond = factors.max(1) > 1.0
-        median = float(np.median(factors.max(1)[beyond])) if beyond.any() else 1.0
+        worst = factors.max(1)  # the coordinate furthest past its offset, per subgoal
+        beyond = worst > 1.0
+        median = float(np.median(worst[beyond])) if beyond.any() else 1.0
         print(f"{name}: {len(factors)} subgoals, beyond the offsets {beyond.mean():.3f} "
               f"(per coordinate {np.round((factors > 1.0).mean(0), 3).tolist()}), median factor {median:.2f}")
 
