@@ -13,7 +13,7 @@ from pathlib import Path
 
 from ideas.hyperparameters import ConfigError
 from ideas.study.declaration import load_study, resolve_study_path
-from ideas.study.launch import check_parallel, jobs, nothing_to_run, run
+from ideas.study.launch import Pacing, check_parallel, jobs, nothing_to_run, run
 
 HERE = Path(__file__).resolve().parent
 
@@ -27,6 +27,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--tracking-uri", default="sqlite:///mlflow.db", help="MLflow store")
     parser.add_argument("--logs", type=Path, default=Path("multirun/logs"), help="folder of the multirun logs")
     parser.add_argument("--exports", type=Path, help="run exports (default: experiments/results/<study>/runs)")
+    parser.add_argument(
+        "--split-seeds",
+        action="store_true",
+        help="one process per seed instead of one multirun per configuration, so every --parallel slot fills",
+    )
+    parser.add_argument("--max-runs", type=int, help="start at most this many runs; the rest wait for the next launch")
     parser.add_argument("--dry-run", action="store_true", help="print the commands instead of running them")
     parser.add_argument(
         "--hydra",
@@ -39,6 +45,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         check_parallel(args.parallel)
+        pacing = Pacing(args.split_seeds, args.max_runs)
         study = load_study(resolve_study_path(args.study, HERE))
         envs = args.env or list(study.environments)
         unknown = [e for e in envs if e not in study.environments]
@@ -50,13 +57,13 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     exports = args.exports or HERE / "results" / study.name / "runs"
     if args.dry_run:
-        todo, training = jobs(study, envs, args.tracking_uri, exports, tuple(args.hydra))
+        todo, training = jobs(study, envs, args.tracking_uri, exports, tuple(args.hydra), pacing)
         for line in [*training, *(" ".join(job.command) for job in todo)]:
             print(line)
         if not todo and not training:
             print(nothing_to_run(study, envs))
         return 0
-    failures = run(study, envs, args.tracking_uri, args.parallel, args.logs, exports, tuple(args.hydra))
+    failures = run(study, envs, args.tracking_uri, args.parallel, args.logs, exports, tuple(args.hydra), pacing)
     return 1 if failures else 0
 
 

@@ -28,6 +28,24 @@ class Job:
     command: list[str]
 
 
+@dataclass(frozen=True)
+class Pacing:
+    """How the launcher hands out runs.
+
+    ``split_seeds`` gives every seed a process of its own instead of one multirun per configuration, so
+    ``--parallel`` slots fill even when a single configuration is left; ``max_runs`` starts at most that many
+    runs (continued ones included) and leaves the rest to the next launch, e.g. as many as fit before the machine
+    goes away.
+    """
+
+    split_seeds: bool = False
+    max_runs: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.max_runs is not None and self.max_runs < 1:
+            raise ConfigError(f"--max-runs {self.max_runs}: expected the number of runs to start, 1 or more")
+
+
 def runs_of(runs: list[RunRecord], study: Study, env: str, config: str) -> dict[int, RunRecord]:
     """Seed -> run for the finished runs of ``config`` on ``env`` (the latest one if a seed ran twice; the study's
     own before a reused one).
@@ -84,16 +102,23 @@ def interrupted(stopped: list[RunRecord], study: Study, env: str, config: str) -
 
 
 def jobs(
-    study: Study, envs: list[str], tracking_uri: str, exports: Path | None = None, hydra_args: tuple[str, ...] = ()
+    study: Study,
+    envs: list[str],
+    tracking_uri: str,
+    exports: Path | None = None,
+    hydra_args: tuple[str, ...] = (),
+    pacing: Pacing = Pacing(),
 ) -> tuple[list[Job], list[str]]:
     """What is left to do: one job per interrupted run to continue and one multirun per (environment,
-    configuration) over its seeds never started; and a line for each interrupted run that another process is
-    training right now (left to it)."""
+    configuration) over its seeds never started (one per seed with ``pacing.split_seeds``), at most
+    ``pacing.max_runs`` runs in all; and a line for each interrupted run that another process is training right
+    now (left to it)."""
     from ideas.run_directory import in_use
 
     todo: list[Job] = []
     training: list[str] = []
     todo_plan = plan(study, envs, tracking_uri, exports)
+    left = pacing.max_runs if pacing.max_runs is not None else declared_runs(study, envs)
     stopped = from_mlflow(study.name, tracking_uri, statuses=INTERRUPTED) if todo_plan else []
     for env, config, seeds in todo_plan:
         label = f"{env}-{config}"
@@ -101,11 +126,15 @@ def jobs(
         for seed, directory in resumable.items():
             if in_use(directory):
                 training.append(f"{label} seed {seed} is training in {directory} now; left to it")
-            else:
+            elif left > 0:
                 todo.append(Job(f"{label}-seed{seed}", resume_command(directory)))
-        fresh = [s for s in seeds if s not in resumable]
-        if fresh:
-            todo.append(Job(label, multirun_command(study, env, config, fresh, tracking_uri, hydra_args)))
+                left -= 1
+        fresh = [s for s in seeds if s not in resumable][:left]
+        left -= len(fresh)
+        groups = [(f"{label}-seed{s}", [s]) for s in fresh] if pacing.split_seeds else [(label, fresh)]
+        for name, group in groups:
+            if group:
+                todo.append(Job(name, multirun_command(study, env, config, group, tracking_uri, hydra_args)))
     return todo, training
 
 
@@ -158,6 +187,7 @@ def run(
     log_dir: Path,
     exports: Path | None = None,
     hydra_args: tuple[str, ...] = (),
+    pacing: Pacing = Pacing(),
 ) -> int:
     """Run every job of :func:`jobs`, ``parallel`` at a time, exporting the runs that finished to ``exports``
     as each job ends and every ``EXPORT_EVERY`` seconds meanwhile; returns the number of failed jobs.
@@ -166,7 +196,7 @@ def run(
         ConfigError: ``parallel`` below 1.
     """
     check_parallel(parallel)
-    queue, training = jobs(study, envs, tracking_uri, exports, hydra_args)
+    queue, training = jobs(study, envs, tracking_uri, exports, hydra_args, pacing)
     for line in training:
         print(line, flush=True)
     if not queue:

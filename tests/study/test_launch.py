@@ -1,4 +1,5 @@
-"""The study launcher's command line: nothing to run is said, a parallelism of 0 is refused (both in-process)."""
+"""The study launcher's command line: nothing to run is said, a parallelism of 0 is refused, seeds are split into
+processes of their own and the runs started are capped on request (all in-process)."""
 
 import importlib.util
 from pathlib import Path
@@ -92,3 +93,46 @@ def test_the_launcher_itself_refuses_a_parallelism_of_zero(tmp_path, study_file)
     with pytest.raises(ConfigError, match="--parallel 0"):
         run(load_study(study_file), ["FetchReach"], f"sqlite:///{tmp_path / 'none.db'}", 0, tmp_path / "logs")
     assert declared_runs(load_study(study_file), ["FetchReach"]) == 4
+
+
+def test_split_seeds_gives_every_missing_seed_a_process_of_its_own(tmp_path, study_file, capsys):
+    exported(tmp_path / "runs", [("sac", 1), ("sac", 2)])
+    assert run_study_main()(arguments(tmp_path, study_file, "--dry-run", "--split-seeds")) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert [line.rsplit(" ", 1)[-1] for line in out] == ["seed=1", "seed=2"]
+    assert all("algorithm=variance_sac" in line for line in out)
+
+
+@pytest.mark.parametrize(
+    ("extra", "expected"),
+    [
+        (("--max-runs", "2"), [("sac", "seed=2"), ("variance_sac", "seed=1")]),  # variance_sac's multirun cut to 1
+        (("--max-runs", "3"), [("sac", "seed=2"), ("variance_sac", "seed=1,2")]),
+        (
+            ("--max-runs", "3", "--split-seeds"),
+            [("sac", "seed=2"), ("variance_sac", "seed=1"), ("variance_sac", "seed=2")],
+        ),
+    ],
+)
+def test_max_runs_starts_no_more_runs_than_asked_in_the_declared_order(tmp_path, study_file, capsys, extra, expected):
+    exported(tmp_path / "runs", [("sac", 1)])
+    assert run_study_main()(arguments(tmp_path, study_file, "--dry-run", *extra)) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert len(out) == len(expected)
+    for line, (algorithm, seeds) in zip(out, expected, strict=True):
+        assert f"algorithm={algorithm} " in line and line.endswith(f" {seeds}")
+
+
+def test_max_runs_beyond_what_is_missing_runs_only_what_is_missing(tmp_path, study_file, capsys):
+    exported(tmp_path / "runs", [("sac", 1), ("sac", 2), ("variance_sac", 1)])
+    assert run_study_main()(arguments(tmp_path, study_file, "--dry-run", "--max-runs", "5")) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert len(out) == 1 and out[0].endswith("seed=2")
+
+
+@pytest.mark.parametrize("max_runs", ["0", "-1"])
+def test_a_max_runs_below_one_is_refused_in_one_line(tmp_path, study_file, capsys, max_runs):
+    assert run_study_main()(arguments(tmp_path, study_file, "--max-runs", max_runs)) == 2
+    err = capsys.readouterr().err
+    assert err == f"error: --max-runs {max_runs}: expected the number of runs to start, 1 or more\n"
+    assert not (tmp_path / "logs").exists()
