@@ -4,7 +4,9 @@ Each (environment, configuration) pair is one Hydra multirun of ``experiment/tra
 that have no FINISHED run yet, in the MLflow experiment named after the study or among its exports
 (``experiments/results/<study>/runs/``), so a study continues where it stopped, on any machine. A run that
 was interrupted (killed, or its machine stopped) and left a checkpoint is continued from it with ``resume=``
-on the machine that holds it. Finished runs are exported there as they end: commit them.
+on the machine that holds it. A run that another process trains right now, checkpointed yet or not, is left
+to it, so two launchers on one store never train a seed twice. Finished runs are exported there as they end:
+commit them.
 """
 
 import argparse

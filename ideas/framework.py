@@ -27,6 +27,7 @@ from ideas.algorithms.declarations import FrameworkHyperparameters
 from ideas.hierarchy import EpisodeRecord, EpisodeRunner
 from ideas.level import Level
 from ideas.loop import LoopObserver, LoopState
+from ideas.machine import cpu_has_native_bf16
 from ideas.replay import Batch, LevelReplay
 from ideas.settings import RunSettings
 from ideas.training_state import declared_parts, level_state, load_level_state, parameter_digest
@@ -46,8 +47,7 @@ def uses_bf16(precision: str, device: torch.device) -> bool:
         return precision == "bf16"
     if device.type == "cuda":
         return torch.cuda.is_bf16_supported()
-    native = getattr(torch.cpu, "_is_avx512_bf16_supported", None)
-    return bool(native and native())
+    return cpu_has_native_bf16()
 
 
 class Framework(abc.ABC):

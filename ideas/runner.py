@@ -31,6 +31,7 @@ from ideas.hierarchy import build_levels
 from ideas.hyperparameters import ConfigError
 from ideas.learning_curve import plot_success
 from ideas.loop import LoopObserver, LoopState
+from ideas.machine import describe
 from ideas.progress import Progress
 from ideas.rendering import record_episode
 from ideas.resume import Resumption
@@ -208,16 +209,23 @@ class TrainingRun:
         self.run_id = mpi.broadcast(self.tracker.run_id)
 
     def tags(self) -> dict[str, str]:
-        """A new MLflow run's tags: the code, the command, the run directory, the run a copy continues."""
-        tags = run_tags() | {"ideas.run_dir": str(self.output_dir)}
+        """A new MLflow run's tags: the code, the command, the machine, the run directory, the run a copy
+        continues."""
+        tags = run_tags() | {"ideas.run_dir": str(self.output_dir), "ideas.machine": self.machine()}
         if self.resumed is not None and self.resumed.copied_from:
             tags["ideas.resumed_from"] = self.resumed.copied_from
         return tags
 
+    def machine(self) -> str:
+        """The machine this process trains on, in one line."""
+        return describe(torch.device(self.spec.run.device))
+
     def record_resume(self, resumed: Resumption) -> None:
-        """Where the resumed run is now (a moved directory moves its tag) and the settings the resume changed
+        """Where the resumed run is now (a moved directory moves its tag), the machine that trains it from the
+        first epoch after the checkpoint on (``ideas.machine.from_epoch_<E>``) and the settings the resume changed
         (MLflow params cannot change: ``ideas.resumed.<key>`` tags hold the new values)."""
         self.tracker.set_tag("ideas.run_dir", str(self.output_dir))
+        self.tracker.set_tag(f"ideas.machine.from_epoch_{resumed.checkpoint.epoch + 1}", self.machine())
         for key, value in resumed.changes.items():
             self.tracker.set_tag(f"ideas.resumed.{key}", param_text(value))
 

@@ -12,6 +12,7 @@ from mlflow.tracking import MlflowClient
 from ideas.cli import preflight
 from ideas.config import CONFIG_DIR
 from ideas.hyperparameters import ConfigError
+from ideas.machine import describe
 from ideas.runner import summary
 from tests.conftest import TINY, TRAIN, experiment_id, run_train, tracking_uri
 
@@ -188,6 +189,7 @@ def test_mlflow_round_trip(tmp_path, tiny):
     assert "epoch 1: env steps 50" in log and "epoch 2: env steps 100" in log and "finished: test success" in log
     assert len(run.data.tags["git_commit"]) in (40, len("unknown"))
     assert "seed=5" in run.data.tags["command"]
+    assert run.data.tags["ideas.machine"] == describe(torch.device("cpu"))
 
 
 def test_a_rejected_command_leaves_no_output_folder_behind(tmp_path):
@@ -255,6 +257,7 @@ import sys
 from ideas.cli import preflight
 from ideas.config import CONFIG_DIR
 from ideas.hyperparameters import ConfigError
+from ideas.machine import describe
 for argv in (["seed=abc"], ["n_epochs=0"], ["algorithm=nope"], ["nokey=1"], ["resume="], ["hydra.run.dir="],
              ["algorithm.gamma=1.5"], ["algorithm=variance_sac", "algorithm.lam=2"]):
     try:

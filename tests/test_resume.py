@@ -184,6 +184,7 @@ def test_moved_and_copied_run_directories_resumed_from_another_folder(tmp_path):
     run = client.get_run(run_id)
     assert run.info.status == "FINISHED" and epochs_logged(client, run_id) == [50, 100]
     assert run.data.tags["ideas.run_dir"] == str(moved) and run.data.tags["ideas.resumed.n_epochs"] == "2"
+    assert run.data.tags["ideas.machine.from_epoch_2"] == run.data.tags["ideas.machine"]  # this machine, both parts
     log = (moved / "train.log").read_text()
     assert "epoch 1: env steps 50" in log and f"resuming run {run_id} at epoch 2, 50 env steps" in log
     assert "epoch 2: env steps 100" in log and "(2 epochs)" in log

@@ -91,14 +91,19 @@ def plan(
     return todo
 
 
-def interrupted(stopped: list[RunRecord], study: Study, env: str, config: str) -> dict[int, Path]:
+def unfinished(stopped: list[RunRecord], study: Study, env: str, config: str) -> dict[int, Path]:
     """Seed -> run directory for the seeds of ``config`` on ``env`` whose latest run among ``stopped`` (the
-    store's RUNNING or KILLED runs) left a checkpoint there to continue from."""
-    from ideas.checkpoint import FILENAME  # torch, imported only where runs are launched (not by the report)
-
+    store's RUNNING or KILLED runs) names its directory."""
     runs = runs_of(stopped, study, env, config)
     directories = {seed: Path(run.tags.get("ideas.run_dir", "")) for seed, run in runs.items()}
-    return {seed: d for seed, d in directories.items() if d.name and (d / FILENAME).is_file()}
+    return {seed: d for seed, d in directories.items() if d.name}
+
+
+def resumable(directory: Path) -> bool:
+    """Whether ``directory`` holds a checkpoint to continue from."""
+    from ideas.checkpoint import FILENAME  # torch, imported only where runs are launched (not by the report)
+
+    return (directory / FILENAME).is_file()
 
 
 def jobs(
@@ -110,9 +115,10 @@ def jobs(
     pacing: Pacing = Pacing(),
 ) -> tuple[list[Job], list[str]]:
     """What is left to do: one job per interrupted run to continue and one multirun per (environment,
-    configuration) over its seeds never started (one per seed with ``pacing.split_seeds``), at most
-    ``pacing.max_runs`` runs in all; and a line for each interrupted run that another process is training right
-    now (left to it)."""
+    configuration) over its seeds never started or stopped before their first checkpoint (one per seed with
+    ``pacing.split_seeds``), at most ``pacing.max_runs`` runs in all; and a line for each unfinished run that
+    another process is training right now, checkpointed yet or not (left to it, so that two launchers never
+    train one seed twice)."""
     from ideas.run_directory import in_use
 
     todo: list[Job] = []
@@ -122,14 +128,15 @@ def jobs(
     stopped = from_mlflow(study.name, tracking_uri, statuses=INTERRUPTED) if todo_plan else []
     for env, config, seeds in todo_plan:
         label = f"{env}-{config}"
-        resumable = {s: d for s, d in interrupted(stopped, study, env, config).items() if s in seeds}
-        for seed, directory in resumable.items():
-            if in_use(directory):
-                training.append(f"{label} seed {seed} is training in {directory} now; left to it")
-            elif left > 0:
-                todo.append(Job(f"{label}-seed{seed}", resume_command(directory)))
-                left -= 1
-        fresh = [s for s in seeds if s not in resumable][:left]
+        started = {s: d for s, d in unfinished(stopped, study, env, config).items() if s in seeds}
+        busy = {s: d for s, d in started.items() if in_use(d)}
+        for seed, directory in busy.items():
+            training.append(f"{label} seed {seed} is training in {directory} now; left to it")
+        continued = {s: d for s, d in started.items() if s not in busy and resumable(d)}
+        for seed, directory in list(continued.items())[:left]:
+            todo.append(Job(f"{label}-seed{seed}", resume_command(directory)))
+            left -= 1
+        fresh = [s for s in seeds if s not in busy and s not in continued][:left]
         left -= len(fresh)
         groups = [(f"{label}-seed{s}", [s]) for s in fresh] if pacing.split_seeds else [(label, fresh)]
         for name, group in groups:

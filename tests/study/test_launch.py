@@ -1,5 +1,6 @@
 """The study launcher's command line: nothing to run is said, a parallelism of 0 is refused, seeds are split into
-processes of their own and the runs started are capped on request (all in-process)."""
+processes of their own, the runs started are capped on request and a run another process trains is left to it
+(all in-process)."""
 
 import importlib.util
 from pathlib import Path
@@ -8,6 +9,7 @@ import pytest
 import yaml
 
 from ideas.hyperparameters import ConfigError
+from ideas.run_directory import claim
 from ideas.study.declaration import load_study
 from ideas.study.launch import declared_runs, run
 from ideas.study.records import RunRecord, write_exports
@@ -136,3 +138,35 @@ def test_a_max_runs_below_one_is_refused_in_one_line(tmp_path, study_file, capsy
     err = capsys.readouterr().err
     assert err == f"error: --max-runs {max_runs}: expected the number of runs to start, 1 or more\n"
     assert not (tmp_path / "logs").exists()
+
+
+def started_in_store(tmp_path: Path, algorithm: str, seed: int, directory: Path) -> None:
+    """A run of (algorithm, seed) that is RUNNING in the store, training in ``directory``, with no checkpoint yet."""
+    from mlflow.tracking import MlflowClient
+
+    client = MlflowClient(f"sqlite:///{tmp_path / 'none.db'}")
+    run = client.create_run(client.create_experiment("launched"), tags={"ideas.run_dir": str(directory)})
+    params = {
+        "seed": seed,
+        "algorithm.name": algorithm,
+        "env.name": "FetchReach",
+        "n_epochs": 4,
+        "epoch_steps": 100,
+        "mlflow.experiment": "launched",
+    }
+    for key, value in params.items():
+        client.log_param(run.info.run_id, key, value)
+
+
+def test_a_run_training_before_its_first_checkpoint_is_left_to_its_process(tmp_path, study_file, capsys):
+    exported(tmp_path / "runs", [("sac", 1), ("sac", 2), ("variance_sac", 1)])
+    directory = tmp_path / "multirun" / "0"
+    directory.mkdir(parents=True)
+    started_in_store(tmp_path, "variance_sac", 2, directory)
+    lock = claim(directory, resuming=False)
+    assert run_study_main()(arguments(tmp_path, study_file, "--dry-run")) == 0
+    assert capsys.readouterr().out == f"FetchReach-slow seed 2 is training in {directory} now; left to it\n"
+    lock.close()  # the process is gone before its first checkpoint: nothing to continue, so the seed starts over
+    assert run_study_main()(arguments(tmp_path, study_file, "--dry-run")) == 0
+    (line,) = capsys.readouterr().out.splitlines()
+    assert "algorithm=variance_sac " in line and line.endswith(" seed=2")
