@@ -257,7 +257,6 @@ import sys
 from ideas.cli import preflight
 from ideas.config import CONFIG_DIR
 from ideas.hyperparameters import ConfigError
-from ideas.machine import describe
 for argv in (["seed=abc"], ["n_epochs=0"], ["algorithm=nope"], ["nokey=1"], ["resume="], ["hydra.run.dir="],
              ["algorithm.gamma=1.5"], ["algorithm=variance_sac", "algorithm.lam=2"]):
     try:
