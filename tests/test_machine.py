@@ -22,4 +22,3 @@ def test_without_a_model_name_the_cpu_model_falls_back_to_the_platform(tmp_path)
     path = tmp_path / "cpuinfo"
     path.write_text("processor\t: 0\nmodel name\t:\n")
     assert cpu_model(path) and cpu_model(path) == cpu_model(tmp_path / "absent")
-
