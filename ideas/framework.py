@@ -247,11 +247,23 @@ class Framework(abc.ABC):
         metrics["time/env_steps"] = float(loop.env_steps)
         # Training throughput: env steps of all workers per second of rollouts and updates (evaluation excluded).
         metrics["time/steps_per_s"] = n_episodes * self.envs.episode_steps * self.world_size / loop.epoch_seconds
+        metrics["time/train_seconds"] = self._train_seconds_before() + loop.epoch_seconds
         metrics["time/epoch"] = float(loop.epoch)
         loop.history.append(metrics)
         loop.streak = loop.streak + 1 if self._reached_goal(metrics) else 0
         loop.start_epoch()
         return metrics
+
+    def _train_seconds_before(self) -> float:
+        """Rollout and update seconds of the epochs already finished (0 for a checkpoint that predates the
+        metric: its epochs' seconds are summed from their env steps and throughput)."""
+        history = self.loop.history
+        if not history:
+            return 0.0
+        if "time/train_seconds" in history[-1]:
+            return history[-1]["time/train_seconds"]
+        steps = [0.0] + [epoch["time/env_steps"] for epoch in history]
+        return sum((b - a) / e["time/steps_per_s"] for a, b, e in zip(steps[:-1], steps[1:], history, strict=True))
 
     def _subgoal_metrics(self) -> dict[str, float]:
         """Per level above the bottom, over all workers' training episodes of the epoch: the share of subgoals

@@ -176,6 +176,7 @@ def test_mlflow_round_trip(tmp_path, tiny):
         "time/env_steps",
         "time/steps_per_s",
         "time/eval_seconds",
+        "time/train_seconds",
     ):
         history = client.get_metric_history(run.info.run_id, key)
         assert [m.step for m in history] == [50, 100], key

@@ -19,7 +19,7 @@ from tests.conftest import ROOT, TINY, TRAIN, experiment_id, make_agent, run_tra
 
 
 def without_timing(history):
-    return [{k: v for k, v in m.items() if k not in ("time/steps_per_s", "time/eval_seconds")} for m in history]
+    return [{k: v for k, v in m.items() if k not in ("time/steps_per_s", "time/eval_seconds", "time/train_seconds")} for m in history]
 
 
 def test_same_seed_gives_identical_metrics_and_other_seeds_differ():
@@ -74,6 +74,37 @@ def test_training_throughput_excludes_evaluation_time(monkeypatch):
     # Excluded, the rate's clock runs at most elapsed - pause; counted, it would run at least elapsed minus the
     # loop's little bookkeeping, far more than elapsed - pause / 2. No bound on how fast the machine is.
     assert metrics["time/steps_per_s"] > metrics["time/env_steps"] / (elapsed - pause / 2)
+
+
+def test_train_seconds_add_up_the_epochs_training_time_without_evaluation(monkeypatch):
+    agent = make_agent(*TINY, "n_epochs=3")
+    evaluate = agent.evaluate
+
+    def slow_evaluation():
+        time.sleep(1.0)
+        return evaluate()
+
+    monkeypatch.setattr(agent, "evaluate", slow_evaluation)
+    start = time.perf_counter()
+    history = agent.learn()
+    elapsed = time.perf_counter() - start
+    per_epoch = [m["time/env_steps"] - p for m, p in zip(history, [0.0] + [m["time/env_steps"] for m in history])]
+    sums = np.cumsum([steps / m["time/steps_per_s"] for steps, m in zip(per_epoch, history, strict=True)])
+    np.testing.assert_allclose([m["time/train_seconds"] for m in history], sums, rtol=1e-9)
+    assert history[-1]["time/train_seconds"] < elapsed - 3 * 1.0 + 0.5  # the three pauses of evaluation left out
+
+
+def test_train_seconds_continue_from_a_checkpoint_written_before_the_metric():
+    first = make_agent(*TINY, "n_epochs=1")
+    (done,) = first.learn()
+    state = first.training_state(include_buffer=True)
+    del state["loop"]["history"][0]["time/train_seconds"]  # a checkpoint of the code before the metric existed
+    resumed = make_agent(*TINY, "n_epochs=2")
+    resumed.load_training_state(state)
+    _, second = resumed.learn()
+    before = done["time/env_steps"] / done["time/steps_per_s"]
+    epoch = (second["time/env_steps"] - done["time/env_steps"]) / second["time/steps_per_s"]
+    assert second["time/train_seconds"] == pytest.approx(before + epoch, rel=1e-9)
 
 
 def test_a_failing_run_is_marked_failed(tmp_path):

@@ -9,7 +9,7 @@ are numbered 0-3 counter-clockwise from x < 0, y < 0 (``ROOMS``). The inner wall
 the whole arena (``overview``, the one rendered) are added to AntReach's model with MuJoCo's spec API.
 
 Observation (29), goal (torso xyz), reward (0 within ``distance_threshold``, else -1) and control
-(``frame_skip`` physics steps of 0.01 s per env step, ``motor_gear``) are AntReach's (ideas/envs/ant_reach.py).
+(``frame_skip`` physics steps of ``timestep`` s per env step, ``integrator``, ``motor_gear``) are AntReach's (ideas/envs/ant_reach.py).
 The start x, y are uniform in a uniformly chosen room, the goal x, y uniform in one of the other three, both
 at least ``WALL_MARGIN`` from every wall; the goal z is uniform in [0.45, 0.55]. The episode never terminates
 early (the time limit is the factory's).
@@ -99,16 +99,20 @@ class AntFourRoomsEnv(AntGoalEnv):
         self,
         door_width: float = 2.0,
         distance_threshold: float = 0.4,
-        frame_skip: int = 40,
+        frame_skip: int = 80,
         motor_gear: float = 30.0,
         render_mode: str | None = None,
         width: int = 480,
         height: int = 480,
+        timestep: float = 0.005,
+        integrator: str = "Euler",
     ) -> None:
         settings = {"door_width": door_width, "distance_threshold": distance_threshold}
-        parse(AntFourRoomsParameters, settings | {"frame_skip": frame_skip, "motor_gear": motor_gear}, "")
+        physics = {"timestep": timestep, "integrator": integrator}
+        parse(AntFourRoomsParameters, settings | {"frame_skip": frame_skip, "motor_gear": motor_gear} | physics, "")
         self.door_width = door_width
-        super().__init__(distance_threshold, frame_skip, motor_gear, render_mode, width, height, camera_name="overview")
+        view = {"camera_name": "overview"}
+        super().__init__(distance_threshold, frame_skip, motor_gear, render_mode, width, height, **view, **physics)
 
     def _initialize_simulation(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
         model = four_rooms_spec(self.door_width).compile()

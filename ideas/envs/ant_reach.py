@@ -5,18 +5,25 @@ angles) and the joint velocities qvel (14: torso linear and angular velocity, th
 Goal (desired and achieved), size 3: torso xyz. Reward: 0 within ``distance_threshold`` of the goal, else -1.
 The goal's x, y are uniform in ±``goal_range``, z in [0.45, 0.55]; the start x, y are uniform in
 ±``start_range``, resampled until they are more than ``min_start_distance`` from the goal. The arena's walls
-stand at ±7.5 m. One env step holds the action for ``frame_skip`` physics steps of 0.01 s; a motor's torque at
-|action| = 1 is ``motor_gear``. The episode never terminates early (the time limit is the factory's).
+stand at ±7.5 m. One env step holds the action for ``frame_skip`` physics steps of ``timestep`` s, integrated
+with ``integrator``; a motor's torque at |action| = 1 is ``motor_gear``. The episode never terminates early (the time limit is the factory's).
 
 The ant is this project's own (``assets/ant_reach.xml``), not gymnasium's Ant-v5, and differs from it in
 what an exploring policy meets. By default it is slowed to a 0.4 s control period
-(``frame_skip`` 40 × 0.01 s; Ant-v5: 5 × 0.01 s = 0.05 s) with gear-30 motors (Ant-v5: gear 150). Its ankles
+(``frame_skip`` 80 × 0.005 s; Ant-v5: 5 × 0.01 s = 0.05 s) with gear-30 motors (Ant-v5: gear 150). Its ankles
 bend 45°-85° (Ant-v5: 30°-70°; the hips ±30° in both). Its hip joints sit where Ant-v5's do, 0.28 m from the
 centre of the 0.25 m torso sphere, but no rigid torso-to-hip capsules fill the gap. An episode never ends
 early (Ant-v5 ends one when the torso leaves z ∈ [0.2, 1.0]). Uniformly random actions (how an untrained
 policy explores) put it on its back in 2 of 100 episodes of 500 steps (2 %, 95 % interval 0.2-7 %);
 Ant-v5, played the same way without its early end, in 99 of 100 (median first flip at step 102)
-(``python experiments/ant_random_actions.py --frame-skip 40 --gear 30 --episodes 100 --ant-v5``).
+(``python experiments/ant_random_actions.py --frame-skip 40 --gear 30 --episodes 100 --ant-v5``, with the
+model's earlier physics, RK4 at 0.01 s).
+
+The physics step: MuJoCo's semi-implicit Euler at 0.005 s (80 per env step) costs about half of RK4 at 0.01 s
+(40 per env step, four evaluations each), and keeps the task: a scripted trot through AntFourRooms' doorways
+reached 18 of 20 goals (RK4 at 0.01 s: 19), first after a median of about 65 steps in both, and random actions
+flipped the ant in 2 of 40 episodes (RK4: 1). Euler at 0.01 s is faster still but not the same task (16 of 40
+flipped). ``integrator=RK4 timestep=0.01 frame_skip=40`` is the earlier physics (``benchmarks/ant_physics.py``).
 """
 
 from __future__ import annotations
@@ -38,6 +45,7 @@ ARENA = 7.5  # the inner faces of ant_reach.xml's walls stand at ±ARENA m
 # Torso heights a subgoal may ask for: the goals' lowest (a standing ant rests at 0.5) up to the highest start (the
 # torso is dropped from 0.6 ± 0.1). Lower asks the ant to crouch or lie, from where it may not get up.
 TORSO_Z = (GOAL_Z[0], 0.7)
+INTEGRATORS = {"Euler": mujoco.mjtIntegrator.mjINT_EULER, "RK4": mujoco.mjtIntegrator.mjINT_RK4}
 
 
 def torso_up(observation: np.ndarray) -> float:
@@ -63,6 +71,8 @@ class AntGoalEnv(MujocoEnv):
         width: int,
         height: int,
         camera_name: str = "track",
+        timestep: float = 0.005,
+        integrator: str = "Euler",
     ) -> None:
         self.distance_threshold = distance_threshold
         self.goal = np.array([0.0, 0.0, 0.5])
@@ -78,6 +88,8 @@ class AntGoalEnv(MujocoEnv):
             height=height,
             camera_name=camera_name,
         )
+        self.model.opt.timestep = timestep
+        self.model.opt.integrator = INTEGRATORS[integrator]
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.dt)}
         self.model.actuator_gear[:, 0] = motor_gear
         self._goal_site = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, "goal")
@@ -141,19 +153,22 @@ class AntReachEnv(AntGoalEnv):
         start_range: float = 6.0,
         min_start_distance: float = 8.0,
         distance_threshold: float = 0.4,
-        frame_skip: int = 40,
+        frame_skip: int = 80,
         motor_gear: float = 30.0,
         render_mode: str | None = None,
         width: int = 480,
         height: int = 480,
+        timestep: float = 0.005,
+        integrator: str = "Euler",
     ) -> None:
         settings = {"goal_range": goal_range, "start_range": start_range, "min_start_distance": min_start_distance}
-        control = {"frame_skip": frame_skip, "motor_gear": motor_gear}
+        control = {"frame_skip": frame_skip, "motor_gear": motor_gear, "timestep": timestep, "integrator": integrator}
         parse(AntReachParameters, settings | {"distance_threshold": distance_threshold} | control, "")
         self.goal_range = goal_range
         self.start_range = start_range
         self.min_start_distance = min_start_distance
-        super().__init__(distance_threshold, frame_skip, motor_gear, render_mode, width, height)
+        physics = {"timestep": timestep, "integrator": integrator}
+        super().__init__(distance_threshold, frame_skip, motor_gear, render_mode, width, height, **physics)
 
     def reset_model(self) -> dict[str, np.ndarray]:
         """New goal, new start at least ``min_start_distance`` away, small joint noise (leg joints kept in range)."""

@@ -136,6 +136,6 @@ def test_lambda_zero_reproduces_sac_metrics_exactly(tiny):
     curious = make_agent("algorithm=variance_sac", "algorithm.lam=0.0", "algorithm.target=eq10", *shared).learn()
     for a, b in zip(sac, curious, strict=True):
         for key, value in a.items():
-            if key not in ("time/steps_per_s", "time/eval_seconds"):
+            if key not in ("time/steps_per_s", "time/eval_seconds", "time/train_seconds"):
                 assert b[key] == value, key
         assert {"train/q_variance", "train/curiosity_S", "train/var_min", "train/var_max"} <= b.keys()

@@ -220,7 +220,7 @@ def test_success_within_the_distance_threshold():
 def test_the_constructor_defaults_are_the_declared_parameters_and_bad_ones_are_refused():
     declared = ENVS["AntFourRooms"].Parameters()
     signature = inspect.signature(AntFourRoomsEnv.__init__).parameters
-    for name in ("door_width", "distance_threshold", "frame_skip", "motor_gear"):
+    for name in ("door_width", "distance_threshold", "frame_skip", "motor_gear", "timestep", "integrator"):
         assert signature[name].default == getattr(declared, name), name
     with pytest.raises(ConfigError, match=r"^door_width=0.5 is out of range"):
         AntFourRoomsEnv(door_width=0.5)

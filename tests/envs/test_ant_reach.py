@@ -56,13 +56,19 @@ def test_no_reset_leaves_the_ant_on_its_back():
         assert torso_up(env.data.qpos) > 0.5, f"seed {seed}: the torso's up axis points down"
 
 
-@pytest.mark.parametrize("frame_skip", [5, 40])
-def test_one_env_step_holds_the_action_for_frame_skip_physics_steps(frame_skip):
-    env = AntReachEnv(frame_skip=frame_skip)
+@pytest.mark.parametrize(("frame_skip", "timestep", "integrator"), [(5, 0.01, "RK4"), (40, 0.01, "RK4"), (80, 0.005, "Euler")])
+def test_one_env_step_holds_the_action_for_frame_skip_physics_steps(frame_skip, timestep, integrator):
+    env = AntReachEnv(frame_skip=frame_skip, timestep=timestep, integrator=integrator)
     env.reset(seed=0)
     before = env.data.time
     env.step(np.zeros(8))
-    assert env.data.time - before == pytest.approx(0.01 * frame_skip)
+    assert env.data.time - before == pytest.approx(timestep * frame_skip)
+    assert env.model.opt.integrator == getattr(mujoco.mjtIntegrator, f"mjINT_{integrator.upper()}")
+
+
+def test_an_unknown_integrator_is_refused_with_the_choices_named():
+    with pytest.raises(ConfigError, match="integrator"):
+        AntReachEnv(integrator="implicit")
 
 
 def test_motor_gear_scales_the_torque():
