@@ -3,10 +3,10 @@
 # on a development seed; the settings chosen here are judged on fresh seeds 301-305, never on these.
 name: search-ant-reach
 threshold: 0.8               # objective: training seconds (evaluation excluded) to the first test success >= 0.8
-seconds_cap: 1200            # a trial not there after this much training is stopped; its objective is
+seconds_cap: 900             # a trial not there after this much training is stopped (the target: 600); its objective is
                              # seconds_cap · (2 - best success), so it ranks behind every trial that got there
 development_seeds: [201, 202, 203]   # trial i trains on seed development_seeds[i mod 3]
-trials: 12
+trials: 10
 parallel: 2                  # trials at once, each pinned to its own core
 fixed:                       # every trial's overrides besides the searched ones
   - algorithm=sac
