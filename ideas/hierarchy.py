@@ -88,11 +88,11 @@ class EpisodeRunner:
         self._attempt(len(self.levels) - 1, obs, obs["desired_goal"], stepper, noise=False, record=None)
         return float(stepper.info.get("is_success", 0.0)), stepper.total_reward
 
-    def policy(self) -> Callable[[Observation], np.ndarray]:
-        """A deterministic per-step policy for one test episode (env observation -> env action), keeping each
-        level's current subgoal for its time scale; ``subgoals`` of the returned function's owner is updated
-        at every step (for drawing them)."""
-        return _SteppedPolicy(self)
+    def policy(self, deterministic: bool = True) -> Callable[[Observation], np.ndarray]:
+        """A per-step policy for one episode (env observation -> env action), deterministic as the test episodes
+        (or every level sampling its policy), keeping each level's current subgoal for its time scale;
+        ``subgoals`` of the returned function's owner is updated at every step (for drawing them)."""
+        return _SteppedPolicy(self, deterministic)
 
     # ----------------------------------------------------------------- one attempt of one level
     def _attempt(self, index: int, obs: Observation, goal: np.ndarray, stepper: _Stepper, noise: bool,
@@ -212,8 +212,9 @@ class _SteppedPolicy:
     new subgoal when the one below has used its time scale. ``subgoals`` holds the current subgoal of each
     level above the bottom (env goal coordinates), bottom-up."""
 
-    def __init__(self, runner: EpisodeRunner) -> None:
+    def __init__(self, runner: EpisodeRunner, deterministic: bool) -> None:
         self.runner = runner
+        self.deterministic = deterministic
         self.steps = 0
         self.subgoals: list[np.ndarray] = []
 
@@ -223,7 +224,7 @@ class _SteppedPolicy:
         goal = self.subgoals[0] if self.subgoals else obs["desired_goal"]
         bottom = levels[0]
         self.steps += 1
-        return bottom.space.to_box(bottom.policy_action(obs["observation"], goal, deterministic=True))
+        return bottom.space.to_box(bottom.policy_action(obs["observation"], goal, self.deterministic))
 
     def _refresh_subgoals(self, obs: Observation) -> None:
         levels = self.runner.levels
@@ -235,7 +236,7 @@ class _SteppedPolicy:
             level = levels[i]
             if self.steps % level.space.steps_per_action == 0:
                 goal = obs["desired_goal"] if i == len(levels) - 1 else self.subgoals[i]
-                action = level.policy_action(obs["observation"], goal, True)
+                action = level.policy_action(obs["observation"], goal, self.deterministic)
                 self.subgoals[i - 1] = level.space.subgoal(action, obs["achieved_goal"])
 
 def level_spaces(env: Any, settings: HierarchySettings) -> list[LevelSpace]:

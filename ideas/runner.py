@@ -387,11 +387,13 @@ def write_artifacts(
     output_dir.mkdir(parents=True, exist_ok=True)
     config_path = output_dir / "config.yaml"
     config_path.write_text(config_yaml)
-    policy = save_atomic(policy_checkpoint(agent, spec), output_dir / "policy.pt")
+    deployed = policy_checkpoint(agent, spec) | {"config": yaml.safe_load(config_yaml)}
+    policy = save_atomic(deployed, output_dir / "policy.pt")
     title = f"{spec.algorithm_name} on {spec.env_name}, seed {spec.run.seed}"
     curve = plot_success(history, output_dir / "learning_curve.png", title)
     for path in (config_path, policy, curve):
         tracker.log_artifact(path)
+    tracker.log_policy_model(policy)
     if spec.run.video:
         try:
             tracker.log_artifact(record_video(agent, spec, output_dir / "test_episode.gif"))

@@ -34,6 +34,9 @@ class Tracker(Protocol):
     def set_tag(self, key: str, value: str) -> None:
         """Set a tag on the run."""
 
+    def log_policy_model(self, policy: Path) -> None:
+        """Log a run's ``policy.pt`` as its MLflow model ``policy`` (``ideas/mlflow_model.py``)."""
+
     def logged_steps(self, key: str) -> set[int]:
         """The steps at which metric ``key`` was logged."""
 
@@ -54,6 +57,9 @@ class NullTracker:
 
     def set_tag(self, key: str, value: str) -> None:
         """Ignore tags."""
+
+    def log_policy_model(self, policy: Path) -> None:
+        """Ignore the model."""
 
     def logged_steps(self, key: str) -> set[int]:
         """Nothing is logged."""
@@ -166,6 +172,17 @@ class MlflowTracker:
     def set_tag(self, key: str, value: str) -> None:
         """Set a tag on the run (a failure is reported, not raised)."""
         self._attempt(f"tag {key}", self._mlflow.set_tag, key, value)
+
+    def log_policy_model(self, policy: Path) -> None:
+        """Log ``policy`` as the run's MLflow model ``policy`` (a failure is reported, not raised, and named
+        again when the run ends)."""
+        from ideas.mlflow_model import log_policy_model
+
+        then = "policy.pt stays in the run directory and among the artifacts"
+        reason = self._attempt("the MLflow model policy", log_policy_model, policy, then=then)
+        if reason is not None:
+            self._missing_artifacts.append("model policy")
+            self._artifact_error = reason
 
     def end(self, status: str) -> None:
         """Close the run with ``status``; with metrics still unsent it stays open, to be closed on resume."""

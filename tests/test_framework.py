@@ -1,6 +1,7 @@
 """The framework loop: seeding and determinism, early stopping, devices, failures and Ctrl-C leave no RUNNING run."""
 
 import dataclasses
+import itertools
 import os
 import signal
 import subprocess
@@ -17,9 +18,11 @@ from ideas.framework import uses_bf16
 from ideas.runner import trained_agent
 from tests.conftest import ROOT, TINY, TRAIN, experiment_id, make_agent, run_train, tracking_uri
 
+TIMING = ("time/steps_per_s", "time/eval_seconds", "time/train_seconds")
+
 
 def without_timing(history):
-    return [{k: v for k, v in m.items() if k not in ("time/steps_per_s", "time/eval_seconds", "time/train_seconds")} for m in history]
+    return [{k: v for k, v in m.items() if k not in TIMING} for m in history]
 
 
 def test_same_seed_gives_identical_metrics_and_other_seeds_differ():
@@ -88,7 +91,8 @@ def test_train_seconds_add_up_the_epochs_training_time_without_evaluation(monkey
     start = time.perf_counter()
     history = agent.learn()
     elapsed = time.perf_counter() - start
-    per_epoch = [m["time/env_steps"] - p for m, p in zip(history, [0.0] + [m["time/env_steps"] for m in history])]
+    steps = [0.0] + [m["time/env_steps"] for m in history]
+    per_epoch = [b - a for a, b in itertools.pairwise(steps)]
     sums = np.cumsum([steps / m["time/steps_per_s"] for steps, m in zip(per_epoch, history, strict=True)])
     np.testing.assert_allclose([m["time/train_seconds"] for m in history], sums, rtol=1e-9)
     assert history[-1]["time/train_seconds"] < elapsed - 3 * 1.0 + 0.5  # the three pauses of evaluation left out

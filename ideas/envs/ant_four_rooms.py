@@ -9,7 +9,8 @@ are numbered 0-3 counter-clockwise from x < 0, y < 0 (``ROOMS``). The inner wall
 the whole arena (``overview``, the one rendered) are added to AntReach's model with MuJoCo's spec API.
 
 Observation (29), goal (torso xyz), reward (0 within ``distance_threshold``, else -1) and control
-(``frame_skip`` physics steps of ``timestep`` s per env step, ``integrator``, ``motor_gear``) are AntReach's (ideas/envs/ant_reach.py).
+(``frame_skip`` physics steps of ``timestep`` s per env step, ``integrator``, ``motor_gear``) are AntReach's
+(ideas/envs/ant_reach.py).
 The start x, y are uniform in a uniformly chosen room, the goal x, y uniform in one of the other three, both
 at least ``WALL_MARGIN`` from every wall; the goal z is uniform in [0.45, 0.55]. The episode never terminates
 early (the time limit is the factory's).

@@ -6,7 +6,8 @@ Goal (desired and achieved), size 3: torso xyz. Reward: 0 within ``distance_thre
 The goal's x, y are uniform in ±``goal_range``, z in [0.45, 0.55]; the start x, y are uniform in
 ±``start_range``, resampled until they are more than ``min_start_distance`` from the goal. The arena's walls
 stand at ±7.5 m. One env step holds the action for ``frame_skip`` physics steps of ``timestep`` s, integrated
-with ``integrator``; a motor's torque at |action| = 1 is ``motor_gear``. The episode never terminates early (the time limit is the factory's).
+with ``integrator``; a motor's torque at |action| = 1 is ``motor_gear``. The episode never terminates early
+(the time limit is the factory's).
 
 The ant is this project's own (``assets/ant_reach.xml``), not gymnasium's Ant-v5, and differs from it in
 what an exploring policy meets. By default it is slowed to a 0.4 s control period

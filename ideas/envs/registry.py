@@ -82,6 +82,14 @@ class AntFourRoomsParameters:
     max_episode_steps: int = hyper(500, "steps per episode", low=1)
 
 
+# Keys an env gained after runs had trained without them, with the value those runs had: a config written before
+# (a checkpoint's, a run directory's) is read with them, so a resumed or loaded run keeps the physics it had.
+EARLIER_DEFAULTS = {
+    "AntReach": {"timestep": 0.01, "integrator": "RK4"},
+    "AntFourRooms": {"timestep": 0.01, "integrator": "RK4"},
+}
+
+
 class SpaceSizes(NamedTuple):
     """The lengths of an env's observation, goal (desired and achieved) and action vectors."""
 
