@@ -7,11 +7,12 @@ from __future__ import annotations
 import subprocess
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ideas.cli import hydra_quoted
 from ideas.hyperparameters import ConfigError
+from ideas.study.claims import Claims, claims_folder
 from ideas.study.declaration import Study, matches
 from ideas.study.records import RunRecord, export_finished, from_mlflow
 from ideas.study.reuse import ran_with, runs_with_reused, settings
@@ -22,10 +23,15 @@ EXPORT_EVERY = 60.0  # seconds between looks for runs finished inside a multirun
 
 @dataclass(frozen=True)
 class Job:
-    """One process of a study: a multirun over seeds not run yet, or the continuation of one interrupted run."""
+    """One process of a study: a multirun over ``seeds`` not run yet, or the continuation of one interrupted run
+    (its seed, in its directory ``resume``), of ``config`` on ``env``."""
 
     label: str
     command: list[str]
+    env: str = ""
+    config: str = ""
+    seeds: tuple[int, ...] = ()
+    resume: Path | None = None
 
 
 @dataclass(frozen=True)
@@ -48,7 +54,13 @@ class Pacing:
 
 def runs_of(runs: list[RunRecord], study: Study, env: str, config: str) -> dict[int, RunRecord]:
     """Seed -> run for the finished runs of ``config`` on ``env`` (the latest one if a seed ran twice; the study's
-    own before a reused one).
+    own before a reused one): the last of :func:`runs_by_seed`'s runs of each seed."""
+    return {seed: found[-1] for seed, found in runs_by_seed(runs, study, env, config).items()}
+
+
+def runs_by_seed(runs: list[RunRecord], study: Study, env: str, config: str) -> dict[int, list[RunRecord]]:
+    """Seed -> every run among ``runs`` of ``config`` on ``env``, a reused study's first, then the study's own by
+    start time.
 
     A run that also matches a configuration with more overrides belongs to that one: ``sac`` with
     ``algorithm.n_critics: 1`` added is another configuration, not another run of ``sac``. A run of a study
@@ -61,7 +73,7 @@ def runs_of(runs: list[RunRecord], study: Study, env: str, config: str) -> dict[
         for other in (study.overrides(env, c) for c in study.configurations_for(env) if c != config)
         if len(other) > len(overrides)
     ]
-    found: dict[int, RunRecord] = {}
+    found: dict[int, list[RunRecord]] = {}
     for run in sorted(runs, key=lambda r: (r.experiment == study.name, r.start_time)):  # own runs win
         seed = int(run.params["seed"])
         if seed not in seeds:
@@ -71,8 +83,15 @@ def runs_of(runs: list[RunRecord], study: Study, env: str, config: str) -> dict[
         else:
             belongs = matches(run.params, overrides) and not any(matches(run.params, o) for o in more_specific)
         if belongs:
-            found[seed] = run
+            found.setdefault(seed, []).append(run)
     return found
+
+
+def duplicate_runs(runs: list[RunRecord], study: Study, env: str, config: str) -> dict[int, list[RunRecord]]:
+    """Seed -> the study's own runs of ``config`` on ``env``, for every seed that has more than one."""
+    by_seed = runs_by_seed(runs, study, env, config)
+    own = {seed: [r for r in found if r.experiment == study.name] for seed, found in by_seed.items()}
+    return {seed: found for seed, found in own.items() if len(found) > 1}
 
 
 def plan(
@@ -134,14 +153,15 @@ def jobs(
             training.append(f"{label} seed {seed} is training in {directory} now; left to it")
         continued = {s: d for s, d in started.items() if s not in busy and resumable(d)}
         for seed, directory in list(continued.items())[:left]:
-            todo.append(Job(f"{label}-seed{seed}", resume_command(directory)))
+            todo.append(Job(f"{label}-seed{seed}", resume_command(directory), env, config, (seed,), directory))
             left -= 1
         fresh = [s for s in seeds if s not in busy and s not in continued][:left]
         left -= len(fresh)
         groups = [(f"{label}-seed{s}", [s]) for s in fresh] if pacing.split_seeds else [(label, fresh)]
         for name, group in groups:
             if group:
-                todo.append(Job(name, multirun_command(study, env, config, group, tracking_uri, hydra_args)))
+                command = multirun_command(study, env, config, group, tracking_uri, hydra_args)
+                todo.append(Job(name, command, env, config, tuple(group)))
     return todo, training
 
 
@@ -199,6 +219,10 @@ def run(
     """Run every job of :func:`jobs`, ``parallel`` at a time, exporting the runs that finished to ``exports``
     as each job ends and every ``EXPORT_EVERY`` seconds meanwhile; returns the number of failed jobs.
 
+    Just before a job starts, its seeds are claimed (``ideas/study/claims.py``) and the store is read again: a
+    seed another launcher holds or has finished meanwhile is left out, so launchers that share a store never
+    train a seed twice. Each launcher writes its own logs, ``<log_dir>/<job>.<host>-<pid>.log``.
+
     Raises:
         ConfigError: ``parallel`` below 1.
     """
@@ -211,24 +235,60 @@ def run(
             print(nothing_to_run(study, envs), flush=True)
         return 0
     log_dir.mkdir(parents=True, exist_ok=True)
-    running: list[tuple[str, subprocess.Popen]] = []
+    claims = Claims(claims_folder(tracking_uri, log_dir))
+    running: list[tuple[Job, subprocess.Popen]] = []
     failures = 0
     exported_at = time.monotonic()
-    while queue or running:
-        while queue and len(running) < parallel:
-            job = queue.pop(0)
-            log = open(log_dir / f"{job.label}.log", "a")  # noqa: SIM115 - closed when the process ends
-            print(f"start {job.label}: {' '.join(job.command[3:])}", flush=True)
-            running.append((job.label, subprocess.Popen(job.command, stdout=log, stderr=subprocess.STDOUT)))
-        time.sleep(1.0)
-        ended = [(label, proc) for label, proc in running if proc.poll() is not None]
-        for label, proc in ended:
-            running.remove((label, proc))
-            failures += proc.returncode != 0
-            print(f"done  {label} (exit {proc.returncode})", flush=True)
-        if exports is not None and (ended or time.monotonic() - exported_at >= EXPORT_EVERY):
-            exported_at = time.monotonic()
-            written = export_finished(study.name, tracking_uri, exports)
-            if ended or written:
-                print(f"exported {len(written)} finished run(s) to {exports}", flush=True)
+    try:
+        while queue or running:
+            while queue and len(running) < parallel:
+                job = claimed(queue.pop(0), study, claims, tracking_uri, exports, hydra_args)
+                if job is None:
+                    continue
+                log = open(log_dir / f"{job.label}.{claims.owner}.log", "a")  # noqa: SIM115 - closed with the process
+                print(f"start {job.label}: {' '.join(job.command[3:])}", flush=True)
+                try:
+                    running.append((job, subprocess.Popen(job.command, stdout=log, stderr=subprocess.STDOUT)))
+                except OSError as exc:
+                    claims.release(study.name, job.env, job.config, job.seeds)
+                    print(f"error: {job.label} did not start ({exc}); its seeds are free again", flush=True)
+                    failures += 1
+            time.sleep(1.0)
+            claims.refresh()
+            ended = [(job, proc) for job, proc in running if proc.poll() is not None]
+            for job, proc in ended:
+                running.remove((job, proc))
+                claims.release(study.name, job.env, job.config, job.seeds)
+                failures += proc.returncode != 0
+                print(f"done  {job.label} (exit {proc.returncode})", flush=True)
+            if exports is not None and (ended or time.monotonic() - exported_at >= EXPORT_EVERY):
+                exported_at = time.monotonic()
+                written = export_finished(study.name, tracking_uri, exports)
+                if ended or written:
+                    print(f"exported {len(written)} finished run(s) to {exports}", flush=True)
+    finally:
+        for job, _ in running:
+            claims.release(study.name, job.env, job.config, job.seeds)
     return failures
+
+
+def claimed(
+    job: Job, study: Study, claims: Claims, tracking_uri: str, exports: Path | None, hydra_args: tuple[str, ...]
+) -> Job | None:
+    """``job`` with the seeds this launcher could claim and that are still to run, its command rebuilt for them;
+    ``None`` (after a line saying why) if none is left."""
+    won, refused = claims.acquire(study.name, job.env, job.config, job.seeds)
+    for line in refused:
+        print(line, flush=True)
+    done = runs_of(runs_with_reused(study, tracking_uri, exports), study, job.env, job.config)
+    finished = [s for s in won if s in done]
+    claims.release(study.name, job.env, job.config, finished)
+    for seed in finished:
+        print(f"{job.env}-{job.config} seed {seed} has finished meanwhile; not run again", flush=True)
+    seeds = tuple(s for s in won if s not in finished)
+    if not seeds:
+        return None
+    if job.resume is not None or seeds == job.seeds:
+        return replace(job, seeds=seeds)
+    command = multirun_command(study, job.env, job.config, list(seeds), tracking_uri, hydra_args)
+    return replace(job, command=command, seeds=seeds)

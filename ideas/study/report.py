@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -9,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from ideas.study.declaration import Comparison, Study
-from ideas.study.launch import runs_of
+from ideas.study.launch import duplicate_runs, runs_of
 from ideas.study.records import RunRecord
 from ideas.study.reuse import runs_with_reused
 from ideas.study.statistics import (
@@ -372,6 +373,10 @@ def write_report(
         if not results:
             sections.append("No finished runs.\n")
             continue
+        duplicates = duplicates_note(study, env, runs)
+        if duplicates:
+            print(f"warning: {env}: {duplicates}", file=sys.stderr)
+            sections.append(f"**Duplicate runs.** {duplicates}\n")
         reused = reused_runs(study, env, runs)
         if reused:
             sections.append(f"Runs of other studies with the same settings (`reuses`): {reused}.\n")
@@ -393,6 +398,17 @@ def write_report(
     if log_to_mlflow and tracking_uri is not None:
         _log_report(study, tracking_uri, [tables, *figures])
     return tables
+
+
+def duplicates_note(study: Study, env: str, runs: list[RunRecord]) -> str:
+    """One sentence per seed of ``env`` that the study ran more than once (a seed trained twice: the report uses
+    the latest run and names the others), or ``""``."""
+    parts = []
+    for label in study.configurations_for(env):
+        for seed, found in sorted(duplicate_runs(runs, study, env, label).items()):
+            ids = ", ".join(r.run_id for r in found)
+            parts.append(f"{label} seed {seed} has {len(found)} finished runs ({ids}); the report uses the latest.")
+    return " ".join(parts)
 
 
 def reused_runs(study: Study, env: str, runs: list[RunRecord]) -> str:

@@ -416,3 +416,13 @@ def test_the_fresh_block_stack_study_declares_its_primary_comparison():
         ("secondary", "variance_sac", "no-bonus", (101, 102, 103, 104, 105)),
     ]
     assert len(study.comparisons_on("BlockStack")) == 3
+
+
+def test_a_seed_trained_twice_is_named_in_the_report_not_silently_dropped(store, capsys):
+    study, uri, tmp_path = store
+    with mlflow.start_run():  # seed 1 of fast again, as two launchers without claims would have trained it
+        mlflow.log_params(PARAMS | {"seed": 1, "algorithm.name": "sac"})
+        mlflow.log_metric("test/success_rate", 0.0, step=100)
+    tables = write_report(study, uri, tmp_path / "report", log_to_mlflow=False).read_text()
+    assert re.search(r"\*\*Duplicate runs\.\*\* fast seed 1 has 2 finished runs \(\w+, \w+\); the report uses", tables)
+    assert "warning: FetchReach: fast seed 1 has 2 finished runs" in capsys.readouterr().err
