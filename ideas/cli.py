@@ -16,6 +16,7 @@ from ideas.command_line import CommandLine, command_line_problem, composed, outp
 from ideas.exit_codes import EXIT_BAD_INPUT
 from ideas.failures import first_line
 from ideas.hyperparameters import ConfigError
+from ideas.override_quoting import hydra_quoted
 
 if TYPE_CHECKING:
     from ideas.config import RunSpec
@@ -91,11 +92,6 @@ def resume_overrides(cmd: CommandLine, run_dir: Path) -> list[str]:
     if mpi.is_root():
         overrides.append(f"hydra.output_subdir=.hydra/resume-{datetime.now():%Y-%m-%d_%H-%M-%S-%f}")
     return overrides
-
-
-def hydra_quoted(value: str) -> str:
-    """``value`` as a quoted string of Hydra's override grammar (any characters, quotes escaped)."""
-    return "'" + value.replace("\\", "\\\\").replace("'", "\\'") + "'"
 
 
 def validate(config: dict[str, Any], overrides: list[str]) -> ValidatedRun:

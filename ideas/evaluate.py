@@ -67,9 +67,9 @@ def record(args: argparse.Namespace, source: str, seed: int, success: float, mea
     """Log one evaluation as an MLflow run: params episodes and seed, metrics success and return."""
     import mlflow
 
-    if args.tracking_uri:
-        mlflow.set_tracking_uri(args.tracking_uri)
-    mlflow.set_experiment(args.experiment)
+    from ideas.tracking import use_experiment
+
+    use_experiment(args.tracking_uri or mlflow.get_tracking_uri(), args.experiment)
     with mlflow.start_run(run_name=f"evaluate {Path(str(args.run)).name}") as run:
         mlflow.set_tag("ideas.evaluated", source)
         mlflow.log_params({"episodes": args.episodes, "seed": seed})

@@ -75,6 +75,7 @@ def prepare(container: dict[str, Any], overrides: list[str]) -> tuple[dict[str, 
     _check_budget(merged["n_epochs"], state.epoch)
     merged["resume"] = target
     run_dir = path.parent.resolve()
+    _check_files_are_its_own(run_dir, state)
     return merged, Resumption(state, run_dir, _copied_from(run_dir, state), changes)
 
 
@@ -149,6 +150,32 @@ def _check_owner(target: str, path: Path, state: TrainingCheckpoint) -> None:
             f"{state.mlflow_run_id}, not to this one (two runs shared a directory); "
             "resume by the run directory instead"
         )
+
+
+def _check_files_are_its_own(run_dir: Path, state: TrainingCheckpoint) -> None:
+    """Refuse a checkpoint that lies in another finished run's directory (copied there): its ``config.yaml`` is
+    not the checkpoint's config, and continuing would overwrite that run's ``config.yaml`` and ``policy.pt``."""
+    written = run_dir / "config.yaml"
+    if not written.is_file():
+        return
+    import yaml
+
+    try:
+        config = yaml.safe_load(written.read_text())
+    except yaml.YAMLError:
+        config = None
+    if not isinstance(config, dict) or _fixed(config) != _fixed(state.config):
+        raise ConfigError(
+            f"resume: {run_dir} holds another run's files (its config.yaml is not the config of the checkpoint "
+            f"there, of MLflow run {state.mlflow_run_id}); continuing would overwrite them: put checkpoint.pt into "
+            "a directory of its own and resume that one"
+        )
+
+
+def _fixed(config: dict[str, Any]) -> dict[str, Any]:
+    """A run's config without the keys a resume may change (one run's files carry it before and after)."""
+    top = {key.split(".", 1)[0] for key in CHANGEABLE}
+    return {key: value for key, value in config.items() if key not in top}
 
 
 def _check_workers(target: str, state: TrainingCheckpoint) -> None:

@@ -18,6 +18,7 @@ from typing import IO
 
 from ideas.checkpoint import FILENAME
 from ideas.hyperparameters import ConfigError
+from ideas.override_quoting import resume_argument
 
 LOCK = "run.lock"
 
@@ -80,9 +81,10 @@ def claim(directory: Path, resuming: bool) -> IO[str]:
         lock.close()
         raise ConfigError(
             f"output directory {directory} already holds another run; give this one its own with "
-            f"hydra.run.dir=<new dir>, or continue that one with resume={directory}"
+            f"hydra.run.dir=<new dir>, or continue that one with {resume_argument(directory)}"
         )
     lock.truncate(0)
     lock.write(f"process {os.getpid()}\n")
     lock.flush()
     return lock
+

@@ -32,6 +32,7 @@ from ideas.hyperparameters import ConfigError
 from ideas.learning_curve import plot_success
 from ideas.loop import LoopObserver, LoopState
 from ideas.machine import describe
+from ideas.override_quoting import resume_argument
 from ideas.progress import Progress
 from ideas.rendering import record_episode
 from ideas.resume import Resumption
@@ -187,7 +188,9 @@ class TrainingRun:
         except KeyboardInterrupt:
             status = "KILLED"
             if mpi.is_root():
-                print(interrupted_message(self.checkpoint_path, self.output_dir), file=sys.stderr)
+                message = interrupted_message(self.checkpoint_path, self.output_dir)
+                print(message, file=sys.stderr)
+                log.info(message)  # the console has it already; train.log gets it too
             return EXIT_INTERRUPTED
         except (CheckpointWriteError, RunDirectoryGone, TrainingDiverged) as exc:
             return self.stopped(exc)
@@ -222,10 +225,12 @@ class TrainingRun:
 
     def record_resume(self, resumed: Resumption) -> None:
         """Where the resumed run is now (a moved directory moves its tag), the machine that trains it from the
-        first epoch after the checkpoint on (``ideas.machine.from_epoch_<E>``) and the settings the resume changed
-        (MLflow params cannot change: ``ideas.resumed.<key>`` tags hold the new values)."""
+        first epoch after the checkpoint on (``ideas.machine.from_epoch_<E>``), the settings the resume changed
+        (MLflow params cannot change: ``ideas.resumed.<key>`` tags hold the new values), and the failure that
+        stopped it kept as history (``ideas.failure.before_epoch_<E>``), no longer as ``ideas.failure``."""
         self.tracker.set_tag("ideas.run_dir", str(self.output_dir))
         self.tracker.set_tag(f"ideas.machine.from_epoch_{resumed.checkpoint.epoch + 1}", self.machine())
+        self.tracker.retire_failure(resumed.checkpoint.epoch)
         for key, value in resumed.changes.items():
             self.tracker.set_tag(f"ideas.resumed.{key}", param_text(value))
 
@@ -272,14 +277,22 @@ class TrainingRun:
         elif isinstance(exc, RunDirectoryGone):
             message, code = str(exc), EXIT_WRITE_FAILED
         else:
-            message = f"{exc.strerror}; free space or fix the folder, then resume={self.output_dir}"
+            message = f"{exc.strerror}; free space or fix the folder, then {self.how_to_continue()}"
             code = EXIT_WRITE_FAILED
         if self.agent.world_size > 1:
             self.abort_job(exc, f"error: [rank {mpi.rank()}] {message}", code)
         if mpi.is_root():
             print(f"error: {message}", file=sys.stderr)
+            log.info(f"error: {message}")
         self.tracker.set_tag("ideas.failure", f"rank {mpi.rank()}: {failure_reason(exc)}")
         return code
+
+    def how_to_continue(self) -> str:
+        """How a run stopped by a failed checkpoint write goes on: resumed from its last checkpoint, or, if it
+        had written none yet, started again."""
+        if self.checkpoint_path.exists():
+            return resume_argument(self.output_dir)
+        return "start the run again (its first checkpoint was not written, so there is nothing to resume)"
 
     def last_good_checkpoint(self) -> str:
         """Where a diverged run can be continued from, if anywhere."""
@@ -305,7 +318,9 @@ class TrainingRun:
             mark_run_failed(self.spec.run.mlflow.tracking_uri, self.run_id, reason)
 
     def crashed(self, exc: Exception) -> None:
-        """Record an unexpected exception on the run (from any rank); under MPI abort the whole job."""
+        """Record an unexpected exception on the run (from any rank) and in train.log; under MPI abort the whole
+        job."""
+        log.info(f"error: rank {mpi.rank()}: {failure_reason(exc)}", exc_info=exc)
         self.record_failure(exc)
         if self.agent.world_size > 1:
             self.tracker.end("FAILED")
@@ -330,7 +345,7 @@ def summary(
 def interrupted_message(checkpoint_path: Path, output_dir: Path) -> str:
     """What a stopped run tells the user: where its checkpoint is, or that none was written yet."""
     if checkpoint_path.exists():
-        return f"interrupted: checkpoint in {checkpoint_path}; continue with resume={output_dir}"
+        return f"interrupted: checkpoint in {checkpoint_path}; continue with {resume_argument(output_dir)}"
     return "interrupted before the first checkpoint was written; there is nothing to resume"
 
 

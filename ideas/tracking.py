@@ -8,6 +8,7 @@ from __future__ import annotations
 import fcntl
 import logging
 import os
+import re
 import sqlite3
 import sys
 import time
@@ -37,6 +38,9 @@ class Tracker(Protocol):
     def log_policy_model(self, policy: Path) -> None:
         """Log a run's ``policy.pt`` as its MLflow model ``policy`` (``ideas/mlflow_model.py``)."""
 
+    def retire_failure(self, epoch: int) -> None:
+        """A resumed run: keep its ``ideas.failure`` tag as ``ideas.failure.before_epoch_<epoch + 1>``."""
+
     def logged_steps(self, key: str) -> set[int]:
         """The steps at which metric ``key`` was logged."""
 
@@ -60,6 +64,9 @@ class NullTracker:
 
     def log_policy_model(self, policy: Path) -> None:
         """Ignore the model."""
+
+    def retire_failure(self, epoch: int) -> None:
+        """Nothing to retire."""
 
     def logged_steps(self, key: str) -> set[int]:
         """Nothing is logged."""
@@ -112,7 +119,7 @@ class MlflowTracker:
             return
         with store_lock(tracking_uri) as created:
             new_experiment = mlflow.get_experiment_by_name(experiment) is None
-            artifacts = mlflow.set_experiment(experiment).artifact_location
+            artifacts = use_experiment(tracking_uri, experiment).artifact_location
             self.run_id = mlflow.start_run(tags=dict(tags)).info.run_id
         if new_experiment:
             where = f"new MLflow store {tracking_uri}" if created else tracking_uri
@@ -173,6 +180,15 @@ class MlflowTracker:
         """Set a tag on the run (a failure is reported, not raised)."""
         self._attempt(f"tag {key}", self._mlflow.set_tag, key, value)
 
+    def retire_failure(self, epoch: int) -> None:
+        """A resumed run: its ``ideas.failure`` tag (what stopped it) moves to ``ideas.failure.before_epoch_<E>``
+        (E = ``epoch + 1``, where it continues), so a run that then finishes carries no failure."""
+        client = self._mlflow.MlflowClient()
+        reason = client.get_run(self.run_id).data.tags.get(FAILURE_TAG)
+        if reason is not None:
+            client.set_tag(self.run_id, f"{FAILURE_TAG}.before_epoch_{epoch + 1}", reason)
+            client.delete_tag(self.run_id, FAILURE_TAG)
+
     def log_policy_model(self, policy: Path) -> None:
         """Log ``policy`` as the run's MLflow model ``policy`` (a failure is reported, not raised, and named
         again when the run ends)."""
@@ -210,6 +226,7 @@ class MlflowTracker:
 
 
 MISSING_ARTIFACTS_TAG = "ideas.artifacts_missing"
+FAILURE_TAG = "ideas.failure"
 # MLflow's loggers whose INFO lines (store creation, a new experiment) are replaced by one line of ours.
 CHATTY_LOGGERS = ("mlflow.store.db.utils", "mlflow.tracking.fluent")
 
@@ -308,7 +325,7 @@ def experiment_problem(uri: str, experiment: str) -> str | None:
             f"pass one, e.g. mlflow.experiment=/Users/<you>/{experiment}"
         )
     db = Path(uri.removeprefix("sqlite:///"))
-    if not uri.startswith("sqlite:///") or not db.exists():
+    if not uri.startswith("sqlite:///") or not holds_store(db):
         return None
     query = "SELECT experiment_id, lifecycle_stage FROM experiments WHERE name = ?"
     try:
@@ -365,10 +382,16 @@ def _locked(db: Path, uri: str) -> str:
     )
 
 
+def holds_store(db: Path) -> bool:
+    """Whether the SQLite file ``db`` exists with content: an empty file (what ``touch`` makes, and what MLflow
+    itself creates before its first tables) is a store still to be built, like a missing one."""
+    return db.is_file() and db.stat().st_size > 0
+
+
 def _damaged_store(db: Path, uri: str) -> str | None:
     """One line if the SQLite file ``db`` exists but is no complete MLflow store (e.g. a migration was cut off),
     or stays locked by another process."""
-    if not db.exists():
+    if not holds_store(db):
         return None
     fix = f"move it away (mv {db} {db}.broken) and start again, or choose another mlflow.tracking_uri"
     try:
@@ -532,7 +555,7 @@ def store_lock(tracking_uri: str) -> Iterator[bool]:
     with open(db.with_name(db.name + ".lock"), "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         try:
-            created = not db.exists()
+            created = not holds_store(db)
             if created:
                 _build_store(db)
             yield created
@@ -550,6 +573,28 @@ def _build_store(db: Path) -> None:
         os.replace(tmp, db)
     finally:
         tmp.unlink(missing_ok=True)
+
+
+def artifact_location(tracking_uri: str, experiment: str) -> str | None:
+    """Where a new experiment of a SQLite store keeps its artifacts: beside the store, in
+    ``<store>.artifacts/<experiment>`` (MLflow's default, ``./mlruns/<id>`` of the working directory, would mix
+    the artifacts of every store created in one folder); ``None`` (MLflow's choice) for any other store."""
+    if not tracking_uri.startswith("sqlite:///"):
+        return None
+    db = Path(tracking_uri.removeprefix("sqlite:///")).resolve()
+    folder = re.sub(r"[^\w.-]", "_", experiment) or "_"
+    return (db.parent / f"{db.name}.artifacts" / folder).as_uri()
+
+
+def use_experiment(tracking_uri: str, experiment: str) -> Any:
+    """Make ``experiment`` MLflow's active one, created first (its artifacts at :func:`artifact_location`) if the
+    store lacks it; returns it."""
+    import mlflow
+
+    mlflow.set_tracking_uri(tracking_uri)
+    if mlflow.get_experiment_by_name(experiment) is None:
+        mlflow.create_experiment(experiment, artifact_location=artifact_location(tracking_uri, experiment))
+    return mlflow.set_experiment(experiment)
 
 
 def mark_run_failed(tracking_uri: str, run_id: str, reason: str) -> None:

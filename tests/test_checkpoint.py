@@ -15,7 +15,7 @@ from mlflow.tracking import MlflowClient
 from ideas.checkpoint import CheckpointWriteError, TrainingCheckpoint, unchecked
 from ideas.hyperparameters import ConfigError
 from ideas.runner import inspected_agent, interrupted_message, trained_agent
-from tests.conftest import ROOT, TRAIN, experiment_id, run_train, tracking_uri
+from tests.conftest import ROOT, TINY, TRAIN, experiment_id, run_train, tracking_uri
 
 RUN = (
     "n_epochs=4",
@@ -299,3 +299,36 @@ def test_trained_agent_comes_back_from_a_run_directory_in_its_trained_state(tmp_
             inspected_agent(argparse.ArgumentParser(), levels=levels)
         assert refused.value.code == 2
         assert capsys.readouterr().err.strip().splitlines()[-1].endswith(message)
+
+
+def test_a_full_disk_at_the_first_checkpoint_says_to_start_again_and_later_to_resume(tmp_path):
+    """Trained in a process whose disk fills at the first or at the second checkpoint: the hint fits the case, and
+    both lines are in train.log too."""
+    program = (
+        "import errno, os, sys\n"
+        "import ideas.checkpoint as c\n"
+        "allowed, writes = int(sys.argv.pop(1)), [0]\n"
+        "real = os.fsync\n"
+        "def fsync(fd):\n"
+        "    writes[0] += 1\n"
+        "    if writes[0] > allowed:\n"
+        "        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))\n"
+        "    real(fd)\n"
+        "c.os.fsync = fsync\n"
+        "from ideas.train import main\n"
+        "main()\n"
+    )
+    for allowed, folder in ((0, "first"), (1, "second")):
+        where = tmp_path / folder
+        where.mkdir()
+        cmd = [sys.executable, "-c", program, str(allowed), *TINY, "n_epochs=2", f"hydra.run.dir={where / 'out'}",
+               f"mlflow.tracking_uri={tracking_uri(where)}"]
+        result = subprocess.run(cmd, capture_output=True, text=True, timeout=300, cwd=where)
+        assert result.returncode == 4, result.stderr
+        (error,) = [line for line in result.stderr.splitlines() if line.startswith("error:")]
+        if allowed == 0:
+            assert error.endswith("then start the run again (its first checkpoint was not written, so there is "
+                                  "nothing to resume)")
+        else:
+            assert error.endswith(f"then resume={where / 'out'}")
+        assert error in (where / "out" / "train.log").read_text()

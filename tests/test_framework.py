@@ -120,6 +120,8 @@ def test_a_failing_run_is_marked_failed(tmp_path):
     assert "injected failure on rank 0" in result.stderr
     (run,) = MlflowClient(tracking_uri(tmp_path)).search_runs(experiment_ids=[experiment_id(tmp_path)])
     assert run.info.status == "FAILED"
+    (log,) = tmp_path.glob("outputs/*/*/train.log")
+    assert "error: rank 0: RuntimeError: injected failure on rank 0" in log.read_text()  # with its traceback
 
 
 def test_ctrl_c_ends_the_run_killed_with_exit_code_130(tmp_path):
@@ -136,6 +138,8 @@ def test_ctrl_c_ends_the_run_killed_with_exit_code_130(tmp_path):
     assert run.info.status == "KILLED"
     (checkpoint,) = tmp_path.glob("outputs/*/*/checkpoint.pt")
     assert TrainingCheckpoint.load(checkpoint).training["loop"]["epoch"] >= 1
+    log = (checkpoint.parent / "train.log").read_text()
+    assert f"interrupted: checkpoint in {checkpoint}; continue with resume={checkpoint.parent}" in log
 
 
 NATIVE_BF16 = bool(torch.cpu._is_avx512_bf16_supported())

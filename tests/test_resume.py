@@ -10,6 +10,7 @@ from functools import partial
 from pathlib import Path
 
 import pytest
+import yaml
 from mlflow.tracking import MlflowClient
 
 from ideas.checkpoint import FILENAME, TrainingCheckpoint
@@ -216,3 +217,15 @@ def test_a_run_directory_removed_while_training_stops_the_run(tmp_path):
     client = MlflowClient(tracking_uri(tmp_path))
     (run,) = client.search_runs(experiment_ids=[client.get_experiment_by_name("ideas").experiment_id])
     assert run.info.status == "FAILED" and "RunDirectoryGone" in run.data.tags["ideas.failure"]
+
+
+def test_a_checkpoint_copied_into_another_finished_runs_directory_is_refused(tmp_path, checkpointed_run):
+    run_dir, run_id = checkpointed_run()
+    state = TrainingCheckpoint.load(run_dir / FILENAME)
+    (run_dir / "config.yaml").write_text(yaml.safe_dump(state.config | {"n_epochs": 7}))  # the run's own, extended
+    assert resumption(f"resume={run_dir}").run.resumed.run_dir == run_dir
+    other = state.config | {"seed": state.config["seed"] + 1}
+    (run_dir / "config.yaml").write_text(yaml.safe_dump(other))  # another run's files, the checkpoint copied in
+    message = refusal(f"resume={run_dir}")
+    assert message.startswith(f"resume: {run_dir} holds another run's files (its config.yaml is not the config of")
+    assert run_id in message and message.endswith("put checkpoint.pt into a directory of its own and resume that one")

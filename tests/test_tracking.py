@@ -235,7 +235,7 @@ def test_mlflows_start_up_lines_are_replaced_by_one_of_ours(tmp_path, monkeypatc
     MlflowTracker(uri, "first", {"seed": 1}, {}).end("FINISHED")
     out, err = capfd.readouterr()
     artifacts = MlflowClient(uri).get_experiment_by_name("first").artifact_location
-    assert artifacts == str(tmp_path / "mlruns" / "1")
+    assert artifacts == (tmp_path / "mlflow.db.artifacts" / "first").as_uri()  # beside its store
     assert out == f"tracking: new experiment 'first' in new MLflow store {uri}; its artifacts go to {artifacts}\n"
     assert err == ""  # no "Creating initial MLflow database tables...", no "Experiment with name ... does not exist"
     MlflowTracker(uri, "first", {"seed": 2}, {}).end("FINISHED")
@@ -351,3 +351,35 @@ def test_mlflows_sqlalchemy_tracebacks_are_filtered_and_its_warnings_kept(capfd)
     logger.warning("something MLflow wants said")
     err = capfd.readouterr().err
     assert "Traceback" not in err and "Creating initial" not in err and "something MLflow wants said" in err
+
+
+def test_an_empty_store_file_is_a_new_store_not_a_damaged_one(tmp_path):
+    (tmp_path / "mlflow.db").touch()  # what `touch` makes, and what MLflow itself leaves before its first tables
+    assert tracking_uri_problem(tracking_uri(tmp_path)) is None
+    result = run_train(tmp_path, *TINY, "n_epochs=1")
+    assert result.returncode == 0, result.stderr
+    (run,) = MlflowClient(tracking_uri(tmp_path)).search_runs([experiment_id(tmp_path)])
+    assert run.info.status == "FINISHED"
+
+
+def test_two_sqlite_stores_of_one_folder_keep_their_artifacts_apart_beside_themselves(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    for name in ("a.db", "b.db"):
+        MlflowTracker(f"sqlite:///{tmp_path / name}", "ideas", {"seed": 1}, {}).end("FINISHED")
+    locations = [MlflowClient(f"sqlite:///{tmp_path / n}").get_experiment_by_name("ideas").artifact_location
+                 for n in ("a.db", "b.db")]
+    assert locations == [(tmp_path / f"{n}.artifacts" / "ideas").as_uri() for n in ("a.db", "b.db")]
+    assert not (tmp_path / "mlruns").exists()
+
+
+def test_a_resumed_run_keeps_its_old_failure_as_history_not_as_its_failure(tmp_path):
+    uri = tracking_uri(tmp_path)
+    first = MlflowTracker(uri, "ideas", {"seed": 1}, {})
+    first.set_tag("ideas.failure", "rank 0: OSError: No space left on device")
+    first.end("FAILED")
+    resumed = MlflowTracker(uri, "ideas", {}, {}, resume_run_id=first.run_id)
+    resumed.retire_failure(epoch=3)
+    resumed.end("FINISHED")
+    tags = MlflowClient(uri).get_run(first.run_id).data.tags
+    assert "ideas.failure" not in tags
+    assert tags["ideas.failure.before_epoch_4"] == "rank 0: OSError: No space left on device"

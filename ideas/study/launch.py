@@ -10,8 +10,8 @@ import time
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from ideas.cli import hydra_quoted
 from ideas.hyperparameters import ConfigError
+from ideas.override_quoting import hydra_quoted
 from ideas.study.claims import Claims, claims_folder
 from ideas.study.declaration import Study, matches
 from ideas.study.records import RunRecord, export_finished, from_mlflow

@@ -426,8 +426,9 @@ def reused_runs(study: Study, env: str, runs: list[RunRecord]) -> str:
 def _log_report(study: Study, tracking_uri: str, paths: list[Path]) -> None:
     import mlflow
 
-    mlflow.set_tracking_uri(tracking_uri)
-    mlflow.set_experiment(study.name)
+    from ideas.tracking import use_experiment
+
+    use_experiment(tracking_uri, study.name)
     with mlflow.start_run(run_name=f"{study.name} report", tags={REPORT_TAG: "true"}):
         for path in paths:
             mlflow.log_artifact(str(path))
