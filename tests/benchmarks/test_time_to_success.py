@@ -1,0 +1,36 @@
+"""The time-to-success benchmark end to end on a tiny budget: two configurations side by side on two seeds,
+every run an MLflow run, the table read from their histories."""
+
+import subprocess
+import sys
+
+from mlflow.tracking import MlflowClient
+
+from tests.conftest import ROOT, TINY
+
+
+def test_two_configurations_train_side_by_side_and_the_table_reads_their_runs(tmp_path):
+    uri = f"sqlite:///{tmp_path / 'm.db'}"
+    command = [
+        sys.executable, str(ROOT / "benchmarks" / "time_to_success.py"), "--env", "FetchReach", "--seeds", "3", "4",
+        "--config", "small=algorithm.hidden=[16,16]", "--config", "wide=algorithm.hidden=[64,64]",
+        "--overrides", *(o for o in TINY if not o.startswith("algorithm.hidden")), "--threshold", "0.0",
+        "--tracking-uri", uri, "--runs", str(tmp_path / "runs"), "--poll-seconds", "0.5", "--bare-seconds", "1",
+        "--results-dir", str(tmp_path / "results"),
+    ]
+    result = subprocess.run(command, capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    client = MlflowClient(uri)
+    runs = client.search_runs([client.get_experiment_by_name("time-to-success-FetchReach").experiment_id])
+    assert sorted((r.data.params["algorithm.hidden"], r.data.params["seed"]) for r in runs) == [
+        ("[16,16]", "3"), ("[16,16]", "4"), ("[64,64]", "3"), ("[64,64]", "4")]
+    table = (tmp_path / "results" / "time_to_success_FetchReach.md").read_text()
+    rows = [line for line in table.splitlines() if line.startswith(("| small |", "| wide |"))]
+    assert len(rows) == 6  # two seeds and a median per configuration
+    # Threshold 0: the first evaluation reaches it, after the run's first epoch of training.
+    for run in runs:
+        first = client.get_metric_history(run.info.run_id, "time/train_seconds")[0].value
+        label = "small" if run.data.params["algorithm.hidden"] == "[16,16]" else "wide"
+        assert any(r.startswith(f"| {label} |") and f"| {run.data.params['seed']} | {first:.0f} | 50 |" in r
+                   for r in rows)
+    assert "2 of 2 reached" in table and "Bare env rate (random actions)" in table
