@@ -2,8 +2,8 @@
 
     python benchmarks/ant_physics.py [--episodes 40] [--walks 20]
 
-For each physics setting (the default, semi-implicit Euler at 0.005 s × 80; the earlier RK4 at 0.01 s × 40; and
-settings tried and rejected), on the same seeds in this one process: AntReach env steps per second under
+For each physics setting (the default, RK4 at 0.01 s × 40; semi-implicit Euler at 0.005 s × 80; and settings
+tried and rejected), on the same seeds in this one process: AntReach env steps per second under
 uniformly random actions (the simulator's ceiling for training), the share of random-action episodes of 500
 steps that put the ant on its back, the scripted trot of tests/envs/test_ant_four_rooms.py through
 AntFourRooms' doorways (goals reached within 500 steps, the median first step within reach), and the do-nothing
@@ -31,8 +31,8 @@ from tests.envs.test_ant_four_rooms import walk_episode
 EPISODE = 500
 # (label, integrator, timestep, frame_skip): every one a 0.4 s control period.
 PHYSICS = (
-    ("Euler 0.005 s × 80 (default)", "Euler", 0.005, 80),
-    ("RK4 0.01 s × 40 (earlier)", "RK4", 0.01, 40),
+    ("RK4 0.01 s × 40 (default)", "RK4", 0.01, 40),
+    ("Euler 0.005 s × 80", "Euler", 0.005, 80),
     ("RK4 0.02 s × 20", "RK4", 0.02, 20),
     ("Euler 0.01 s × 40", "Euler", 0.01, 40),
 )
@@ -71,6 +71,8 @@ def main() -> None:
     parser.add_argument("--walks", type=int, default=20, help="scripted AntFourRooms episodes per setting")
     args = parser.parse_args()
     lines = [
+        "## The ants' physics step: its cost and the task (`python benchmarks/ant_physics.py`)",
+        "",
         f"Machine: {describe(torch.device('cpu'))}. Random actions: {args.episodes} AntReach episodes of {EPISODE}"
         f" steps; scripted trot: AntFourRooms seeds 0-{args.walks - 1}; do-nothing floor: 5 AntFourRooms episodes.",
         "",
@@ -83,7 +85,7 @@ def main() -> None:
         rate, flipped = random_actions(integrator, timestep, frame_skip, args.episodes)
         reached, first, floor = scripted_and_floor(integrator, timestep, frame_skip, args.walks)
         rows.append((label, rate, flipped, reached, first, floor))
-    reference = rows[1][1]
+    reference = rows[0][1]
     for label, rate, flipped, reached, first, floor in rows:
         lines.append(
             f"| {label} | {rate:.0f} | {rate / reference:.2f} | {flipped} of {args.episodes}"

@@ -98,6 +98,8 @@ def rates(process: TrainingProcess) -> tuple[float, float]:
 
 def table(args: argparse.Namespace, results: dict[int, dict], bare: float) -> list[str]:
     lines = [
+        f"## Time to {args.threshold:g} on {args.env}, side by side (`python benchmarks/time_to_success.py`)",
+        "",
         f"Machine: {describe(torch.device('cpu'))}. Env {args.env}, threshold {args.threshold}, training budget"
         f" {args.budget_seconds:.0f} s per run, seeds {', '.join(map(str, args.seeds))}; configurations side by side,"
         f" one per core. Bare env rate (random actions): {bare:.0f} env steps/s.",

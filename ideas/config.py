@@ -94,7 +94,7 @@ def load_spec(cfg: dict[str, Any]) -> RunSpec:
     from ideas.memory_budget import check_memory
 
     env_entry = registry.entry(env_name)
-    env_params = parse(env_entry.Parameters, registry.EARLIER_DEFAULTS.get(env_name, {}) | env_cfg, "env")
+    env_params = parse(env_entry.Parameters, env_cfg, "env")
     _check_schedule(run, hp, env_entry.horizon(env_params))
     horizons = hierarchy.horizons(env_entry.horizon(env_params))
     hierarchy.check_goal_size(env_entry.sizes(env_params).goal)

@@ -11,6 +11,9 @@ parallel: 2                  # trials at once, each pinned to its own core
 fixed:                       # every trial's overrides besides the searched ones
   - algorithm=sac
   - env=AntReach
+  - env.integrator=Euler     # the physics at half the cost (ideas/envs/ant_reach.py)
+  - env.timestep=0.005
+  - env.frame_skip=80
   - n_epochs=15              # at most 150,000 env steps, evaluated every 10,000 (20 test episodes)
   - epoch_steps=10000
   - early_stop.success_rate=0.8

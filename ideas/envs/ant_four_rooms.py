@@ -100,13 +100,13 @@ class AntFourRoomsEnv(AntGoalEnv):
         self,
         door_width: float = 2.0,
         distance_threshold: float = 0.4,
-        frame_skip: int = 80,
+        frame_skip: int = 40,
         motor_gear: float = 30.0,
         render_mode: str | None = None,
         width: int = 480,
         height: int = 480,
-        timestep: float = 0.005,
-        integrator: str = "Euler",
+        timestep: float = 0.01,
+        integrator: str = "RK4",
     ) -> None:
         settings = {"door_width": door_width, "distance_threshold": distance_threshold}
         physics = {"timestep": timestep, "integrator": integrator}

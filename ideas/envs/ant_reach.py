@@ -11,20 +11,21 @@ with ``integrator``; a motor's torque at |action| = 1 is ``motor_gear``. The epi
 
 The ant is this project's own (``assets/ant_reach.xml``), not gymnasium's Ant-v5, and differs from it in
 what an exploring policy meets. By default it is slowed to a 0.4 s control period
-(``frame_skip`` 80 × 0.005 s; Ant-v5: 5 × 0.01 s = 0.05 s) with gear-30 motors (Ant-v5: gear 150). Its ankles
+(``frame_skip`` 40 × 0.01 s; Ant-v5: 5 × 0.01 s = 0.05 s) with gear-30 motors (Ant-v5: gear 150). Its ankles
 bend 45°-85° (Ant-v5: 30°-70°; the hips ±30° in both). Its hip joints sit where Ant-v5's do, 0.28 m from the
 centre of the 0.25 m torso sphere, but no rigid torso-to-hip capsules fill the gap. An episode never ends
 early (Ant-v5 ends one when the torso leaves z ∈ [0.2, 1.0]). Uniformly random actions (how an untrained
 policy explores) put it on its back in 2 of 100 episodes of 500 steps (2 %, 95 % interval 0.2-7 %);
 Ant-v5, played the same way without its early end, in 99 of 100 (median first flip at step 102)
-(``python experiments/ant_random_actions.py --frame-skip 40 --gear 30 --episodes 100 --ant-v5``, with the
-model's earlier physics, RK4 at 0.01 s).
+(``python experiments/ant_random_actions.py --frame-skip 40 --gear 30 --episodes 100 --ant-v5``).
 
-The physics step: MuJoCo's semi-implicit Euler at 0.005 s (80 per env step) costs about half of RK4 at 0.01 s
-(40 per env step, four evaluations each), and keeps the task: a scripted trot through AntFourRooms' doorways
-reached 18 of 20 goals (RK4 at 0.01 s: 19), first after a median of about 65 steps in both, and random actions
-flipped the ant in 2 of 40 episodes (RK4: 1). Euler at 0.01 s is faster still but not the same task (16 of 40
-flipped). ``integrator=RK4 timestep=0.01 frame_skip=40`` is the earlier physics (``benchmarks/ant_physics.py``).
+The physics step: by default RK4 at 0.01 s (40 per env step, four evaluations each). MuJoCo's semi-implicit
+Euler at 0.005 s (``integrator=Euler timestep=0.005 frame_skip=80``, the same 0.4 s) costs about half as much
+and keeps the task as far as scripted and random play tell: a scripted trot through AntFourRooms' doorways
+reached 18 of 20 goals (RK4: 19), first after a median of about 65 steps in both, and random actions flipped
+the ant in 2 of 40 episodes (RK4: 1). Euler at 0.01 s is faster still but not the same task (16 of 40 flipped)
+(``benchmarks/ant_physics.py``). Whether it also trains as fast to success is measured side by side in
+BENCHMARKS.md ("Time to 0.8 on AntReach"); until it is shown to, RK4 stays the default.
 """
 
 from __future__ import annotations
@@ -72,8 +73,8 @@ class AntGoalEnv(MujocoEnv):
         width: int,
         height: int,
         camera_name: str = "track",
-        timestep: float = 0.005,
-        integrator: str = "Euler",
+        timestep: float = 0.01,
+        integrator: str = "RK4",
     ) -> None:
         self.distance_threshold = distance_threshold
         self.goal = np.array([0.0, 0.0, 0.5])
@@ -154,13 +155,13 @@ class AntReachEnv(AntGoalEnv):
         start_range: float = 6.0,
         min_start_distance: float = 8.0,
         distance_threshold: float = 0.4,
-        frame_skip: int = 80,
+        frame_skip: int = 40,
         motor_gear: float = 30.0,
         render_mode: str | None = None,
         width: int = 480,
         height: int = 480,
-        timestep: float = 0.005,
-        integrator: str = "Euler",
+        timestep: float = 0.01,
+        integrator: str = "RK4",
     ) -> None:
         settings = {"goal_range": goal_range, "start_range": start_range, "min_start_distance": min_start_distance}
         control = {"frame_skip": frame_skip, "motor_gear": motor_gear, "timestep": timestep, "integrator": integrator}

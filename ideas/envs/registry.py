@@ -48,9 +48,9 @@ class AntReachParameters:
     start_range: float = hyper(6.0, "start x, y uniform in ±start_range (m)", low=0.0, high=7.0)
     min_start_distance: float = hyper(8.0, "the start is resampled until farther than this from the goal (m)", low=0.0)
     distance_threshold: float = hyper(0.4, "success radius around the goal (m)", low=0.0, low_open=True)
-    frame_skip: int = hyper(80, "physics steps per env step: the control period is frame_skip·timestep", low=1)
-    timestep: float = hyper(0.005, "one physics step (s)", low=0.0, low_open=True, high=0.05)
-    integrator: str = hyper("Euler", "MuJoCo's integrator of the physics step", choices=("Euler", "RK4"))
+    frame_skip: int = hyper(40, "physics steps per env step: the control period is frame_skip·timestep", low=1)
+    timestep: float = hyper(0.01, "one physics step (s)", low=0.0, low_open=True, high=0.05)
+    integrator: str = hyper("RK4", "MuJoCo's integrator of the physics step", choices=("RK4", "Euler"))
     motor_gear: float = hyper(30.0, "torque of each leg motor at |action| = 1 (MJCF gear)", low=0.0, low_open=True)
     max_episode_steps: int = hyper(500, "steps per episode", low=1)
 
@@ -75,19 +75,11 @@ class AntFourRoomsParameters:
 
     door_width: float = hyper(2.0, "width of each doorway (m); the ant's feet span 1.1-1.6 m", low=1.0, high=7.0)
     distance_threshold: float = hyper(0.4, "success radius around the goal (m)", low=0.0, low_open=True)
-    frame_skip: int = hyper(80, "physics steps per env step: the control period is frame_skip·timestep", low=1)
-    timestep: float = hyper(0.005, "one physics step (s)", low=0.0, low_open=True, high=0.05)
-    integrator: str = hyper("Euler", "MuJoCo's integrator of the physics step", choices=("Euler", "RK4"))
+    frame_skip: int = hyper(40, "physics steps per env step: the control period is frame_skip·timestep", low=1)
+    timestep: float = hyper(0.01, "one physics step (s)", low=0.0, low_open=True, high=0.05)
+    integrator: str = hyper("RK4", "MuJoCo's integrator of the physics step", choices=("RK4", "Euler"))
     motor_gear: float = hyper(30.0, "torque of each leg motor at |action| = 1 (MJCF gear)", low=0.0, low_open=True)
     max_episode_steps: int = hyper(500, "steps per episode", low=1)
-
-
-# Keys an env gained after runs had trained without them, with the value those runs had: a config written before
-# (a checkpoint's, a run directory's) is read with them, so a resumed or loaded run keeps the physics it had.
-EARLIER_DEFAULTS = {
-    "AntReach": {"timestep": 0.01, "integrator": "RK4"},
-    "AntFourRooms": {"timestep": 0.01, "integrator": "RK4"},
-}
 
 
 class SpaceSizes(NamedTuple):

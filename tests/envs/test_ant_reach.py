@@ -6,7 +6,6 @@ import pytest
 
 from ideas.envs.ant_reach import AntReachEnv, torso_up
 from ideas.hyperparameters import ConfigError
-from tests.conftest import compose_spec
 
 
 def test_start_and_goal_respect_their_ranges():
@@ -107,19 +106,3 @@ def test_the_ant_is_as_its_docstring_says_against_ant_v5():
     assert [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) for g in on_torso] == ["torso"]
     assert all(model.body_jntnum[b] == 1 for b in range(1, model.nbody)), "a body rigid to its parent"
 
-
-def test_a_config_written_before_the_physics_keys_keeps_the_earlier_physics():
-    """A run directory's config.yaml of an ant trained with RK4 at 0.01 s has no env.timestep: read back (resume,
-    load_agent) it must build that env, not today's default physics."""
-    from ideas.config import load_spec
-
-    config = {
-        "algorithm": {"name": "sac"},
-        "env": {"name": "AntReach", "frame_skip": 40},
-        "n_epochs": 1,
-        "epoch_steps": 500,
-    }
-    earlier = load_spec(config).env_params
-    assert (earlier.timestep, earlier.integrator, earlier.frame_skip) == (0.01, "RK4", 40)
-    today = compose_spec("env=AntReach").env_params
-    assert (today.timestep, today.integrator, today.frame_skip) == (0.005, "Euler", 80)

@@ -6,9 +6,9 @@ env:
   name: AntFourRooms
   door_width: 2.0           # as HAC's Ant Four Rooms; the ant's feet span 1.1-1.6 m
   distance_threshold: 0.4
-  frame_skip: 80            # physics steps of timestep s per env step: a 0.4 s control period, as AntReach
-  timestep: 0.005           # semi-implicit Euler at 0.005 s: half the cost of RK4 at 0.01 s, the same task
-  integrator: Euler         # (ideas/envs/ant_reach.py); integrator=RK4 timestep=0.01 frame_skip=40 is the earlier physics
+  frame_skip: 40            # physics steps of timestep s per env step: a 0.4 s control period, as AntReach
+  timestep: 0.01
+  integrator: RK4           # Euler with timestep=0.005 frame_skip=80 costs half as much (ideas/envs/ant_reach.py)
   motor_gear: 30.0          # torque of each leg motor at |action| = 1, as AntReach
   max_episode_steps: 500    # a scripted trot through the doorways first reaches the goal after 49-114 steps (10 seeds)
 n_epochs: 25

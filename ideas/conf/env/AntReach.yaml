@@ -8,9 +8,9 @@ env:
   start_range: 6.0
   min_start_distance: 8.0
   distance_threshold: 0.4
-  frame_skip: 80            # physics steps of timestep s per env step: a 0.4 s control period, as Scilab-RL's AntReacher
-  timestep: 0.005           # semi-implicit Euler at 0.005 s: half the cost of RK4 at 0.01 s, the same task
-  integrator: Euler         # (ideas/envs/ant_reach.py); integrator=RK4 timestep=0.01 frame_skip=40 is the earlier physics
+  frame_skip: 40            # physics steps of timestep s per env step: a 0.4 s control period, as Scilab-RL's AntReacher
+  timestep: 0.01
+  integrator: RK4           # Euler with timestep=0.005 frame_skip=80 costs half as much (ideas/envs/ant_reach.py)
   motor_gear: 30.0          # torque of each leg motor at |action| = 1; at 150 random actions flip the ant in ~35 steps
   max_episode_steps: 500
 n_epochs: 15
