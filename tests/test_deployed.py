@@ -150,3 +150,15 @@ def deployed_first_actions(agent, observations):
         agent.reset()
         actions.append(agent.act(obs))
     return np.array(actions)
+
+
+def test_the_evaluate_command_records_a_video_of_its_first_episode(flat_run, tmp_path, headless_gl):
+    folder, _ = flat_run
+    gif = tmp_path / "episode.gif"
+    command = [sys.executable, "-m", "ideas.evaluate", str(folder / "out"), "--episodes", "1", "--video", str(gif)]
+    result = subprocess.run(command, capture_output=True, text=True, timeout=180)
+    assert result.returncode == 0, result.stderr
+    from PIL import Image
+
+    with Image.open(gif) as image:
+        assert image.n_frames == 50  # one frame per step of FetchReach's episode
