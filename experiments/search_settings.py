@@ -108,13 +108,18 @@ def study(spec: SearchSpec, tracking_uri: str) -> optuna.Study:
 
 
 def ranking(search: optuna.Study) -> list[str]:
-    """The search's trials as markdown rows, best first (pruned and failed ones after)."""
-    rows = ["| trial | state | seconds (objective) | settings | run |", "|---|---|---|---|---|"]
+    """The search's trials as markdown rows, best first (pruned and failed ones after), with the seed each
+    trained on and the last minute of training it reported."""
+    header = "| trial | state | seconds (objective) | settings | seed | minutes reported | run |"
+    rows = [header, "|---|---|---|---|---|---|---|"]
     ordered = sorted(search.trials, key=lambda t: (t.value is None, t.value or 0.0, t.number))
     for t in ordered:
         value = f"{t.value:.0f}" if t.value is not None else "-"
-        settings = ", ".join(f"{k}={v}" for k, v in t.params.items())
-        rows.append(f"| {t.number} | {t.state.name} | {value} | {settings} | {t.user_attrs.get('run_id', '-')} |")
+        settings = ", ".join(f"{k}={v:.3g}" if isinstance(v, float) else f"{k}={v}" for k, v in t.params.items())
+        seed = next((o.split("=", 1)[1] for o in t.user_attrs.get("overrides", []) if o.startswith("seed=")), "-")
+        minutes = max(t.intermediate_values, default=0)
+        run = t.user_attrs.get("run_id", "-")
+        rows.append(f"| {t.number} | {t.state.name} | {value} | {settings} | {seed} | {minutes} | {run} |")
     return rows
 
 
@@ -124,13 +129,14 @@ def main() -> int:
     parser.add_argument("--tracking-uri", required=True, help="the MLflow store, sqlite:///<file>.db")
     parser.add_argument("--runs", type=Path, required=True, help="the folder of the trials' run directories")
     parser.add_argument("--poll-seconds", type=float, default=20.0, help="how often a trial's metrics are read")
+    parser.add_argument("--ranking", action="store_true", help="print the trials so far, ranked; train nothing")
     args = parser.parse_args()
     if not args.tracking_uri.startswith("sqlite:///") or not args.tracking_uri.endswith(".db"):
         parser.error(f"--tracking-uri {args.tracking_uri}: give a SQLite store, sqlite:///<path>.db")
     spec = SearchSpec.load(args.search)
     search = study(spec, args.tracking_uri)
     done = sum(t.state in DONE for t in search.trials)
-    if done < spec.trials:
+    if done < spec.trials and not args.ranking:
         trials = Trials(spec, args.tracking_uri, args.runs, args.poll_seconds)
         callback = optuna.study.MaxTrialsCallback(spec.trials, states=DONE)
         search.optimize(
