@@ -3,11 +3,12 @@
     python benchmarks/ant_physics.py [--episodes 40] [--walks 20]
 
 For each physics setting (the default, RK4 at 0.01 s × 40; semi-implicit Euler at 0.005 s × 80; and settings
-tried and rejected), on the same seeds in this one process: AntReach env steps per second under
-uniformly random actions (the simulator's ceiling for training), the share of random-action episodes of 500
-steps that put the ant on its back, the scripted trot of tests/envs/test_ant_four_rooms.py through
-AntFourRooms' doorways (goals reached within 500 steps, the median first step within reach), and the do-nothing
-floor (zero actions: goals reached). Prints a markdown table and writes it to ``benchmarks/results/ant_physics.md``.
+tried and rejected), on the same seeds in this one process: AntReach env steps per second under uniformly
+random actions (the simulator's ceiling for training; the settings take turns episode by episode, so a change
+in the machine's load falls on all alike), the share of random-action episodes of 500 steps that put the ant
+on its back, the scripted trot of tests/envs/test_ant_four_rooms.py through AntFourRooms' doorways (goals
+reached within 500 steps, the median first step within reach), and the do-nothing floor (zero actions: goals
+reached). Prints a markdown table and writes it to ``benchmarks/results/ant_physics.md``.
 """
 
 from __future__ import annotations
@@ -38,19 +39,23 @@ PHYSICS = (
 )
 
 
-def random_actions(integrator: str, timestep: float, frame_skip: int, episodes: int) -> tuple[float, int]:
-    """(env steps per second, episodes that ended with the torso's up axis pointing down)."""
-    env = AntReachEnv(integrator=integrator, timestep=timestep, frame_skip=frame_skip)
-    rng, flipped = np.random.default_rng(0), 0
-    start = time.perf_counter()
+def random_actions(episodes: int) -> list[tuple[float, int]]:
+    """Per setting of ``PHYSICS``: (env steps per second, episodes that ended with the torso's up axis pointing
+    down). The settings take turns episode by episode, so a change in the machine's load falls on all alike."""
+    envs = [AntReachEnv(integrator=i, timestep=t, frame_skip=f) for _, i, t, f in PHYSICS]
+    seconds, flipped = [0.0] * len(envs), [0] * len(envs)
     for seed in range(episodes):
-        env.reset(seed=seed)
-        down = False
-        for _ in range(EPISODE):
-            obs, *_ = env.step(rng.uniform(-1.0, 1.0, 8))
-            down = down or torso_up(obs["observation"]) < 0.0
-        flipped += down
-    return episodes * EPISODE / (time.perf_counter() - start), flipped
+        for k, env in enumerate(envs):
+            rng = np.random.default_rng(seed)
+            env.reset(seed=seed)
+            down = False
+            start = time.perf_counter()
+            for _ in range(EPISODE):
+                obs, *_ = env.step(rng.uniform(-1.0, 1.0, 8))
+                down = down or torso_up(obs["observation"]) < 0.0
+            seconds[k] += time.perf_counter() - start
+            flipped[k] += down
+    return [(episodes * EPISODE / s, n) for s, n in zip(seconds, flipped, strict=True)]
 
 
 def scripted_and_floor(integrator: str, timestep: float, frame_skip: int, walks: int) -> tuple[int, float, int]:
@@ -81,8 +86,8 @@ def main() -> None:
         "|---|---|---|---|---|---|---|",
     ]
     rows = []
-    for label, integrator, timestep, frame_skip in PHYSICS:
-        rate, flipped = random_actions(integrator, timestep, frame_skip, args.episodes)
+    random_play = random_actions(args.episodes)
+    for (label, integrator, timestep, frame_skip), (rate, flipped) in zip(PHYSICS, random_play, strict=True):
         reached, first, floor = scripted_and_floor(integrator, timestep, frame_skip, args.walks)
         rows.append((label, rate, flipped, reached, first, floor))
     reference = rows[0][1]
