@@ -8,8 +8,9 @@ For every seed, the configurations train at the same time, one per core (``os.sc
 placement turns by one core from seed to seed, so no configuration always gets the same core. Each run is an
 ordinary training run (``experiment/train.py`` with the configuration's overrides, ``seed`` and the shared
 ``--overrides``) recorded in the MLflow store; a run still short of the threshold after ``--budget-seconds`` of
-training is stopped (Ctrl-C: KILLED, its evaluations kept). Before the runs, the env's bare rate (uniformly
-random actions through the same wrappers, no policy, no updates) is measured in this process.
+training is stopped (Ctrl-C: KILLED, its evaluations kept). Before the runs, each configuration's bare env
+rate (its env under uniformly random actions, through the same wrappers, no policy, no updates) is measured in
+this process.
 
 Per configuration and seed the table gives: training seconds (rollouts and updates, evaluation excluded) to the
 first evaluation at or above the threshold, env steps then, the final success, training env steps per second,
@@ -36,9 +37,10 @@ from ideas.machine import describe
 from ideas.study.time_to_success import THRESHOLDS, Evaluation, TrainingProcess, seconds_to, steps_to
 
 
-def bare_rate(env_name: str, seconds: float) -> float:
-    """Env steps per second of the env under uniformly random actions, for about ``seconds``."""
-    spec = spec_from_overrides([f"env={env_name}"])
+def bare_rate(env_name: str, overrides: list[str], seconds: float) -> float:
+    """Env steps per second of the env a configuration trains in (its ``env.*`` overrides applied) under uniformly
+    random actions, for about ``seconds``."""
+    spec = spec_from_overrides([f"env={env_name}", *(o for o in overrides if o.startswith("env."))])
     env = make_env(spec.env_name, spec.env_params)
     rng, steps = np.random.default_rng(0), 0
     env.reset(seed=0)
@@ -96,17 +98,17 @@ def rates(process: TrainingProcess) -> tuple[float, float]:
     return (steps[-1] / seconds[-1] if seconds else float("nan")), evaluation
 
 
-def table(args: argparse.Namespace, results: dict[int, dict], bare: float) -> list[str]:
+def table(args: argparse.Namespace, results: dict[int, dict], bare: dict[str, float]) -> list[str]:
     lines = [
         f"## Time to {args.threshold:g} on {args.env}, side by side (`python benchmarks/time_to_success.py`)",
         "",
         f"Machine: {describe(torch.device('cpu'))}. Env {args.env}, threshold {args.threshold}, training budget"
         f" {args.budget_seconds:.0f} s per run, seeds {', '.join(map(str, args.seeds))}; configurations side by side,"
-        f" one per core. Bare env rate (random actions): {bare:.0f} env steps/s.",
+        " one per core. Bare env rate: its env under random actions, no policy, no updates.",
         "",
         "| configuration | overrides | seed | seconds to threshold | env steps then | final success | env steps/s"
-        " | fraction of bare | evaluation s |",
-        "|---|---|---|---|---|---|---|---|---|",
+        " | bare env steps/s | fraction of bare | evaluation s |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for label, overrides in args.config:
         reached = []
@@ -117,12 +119,13 @@ def table(args: argparse.Namespace, results: dict[int, dict], bare: float) -> li
             final = history[-1].success if history else float("nan")
             lines.append(
                 f"| {label} | `{' '.join(overrides) or '(defaults)'}` | {seed} | {_cell(seconds, '.0f')} |"
-                f" {_cell(steps, 'd')} | {final:.2f} | {rate:.0f} | {rate / bare:.2f} | {evaluation:.0f} |"
+                f" {_cell(steps, 'd')} | {final:.2f} | {rate:.0f} | {bare[label]:.0f} | {rate / bare[label]:.2f} |"
+                f" {evaluation:.0f} |"
             )
         got = [s for s in reached if s is not None]
         median = statistics.median(got) if len(got) == len(reached) else None
         summary = f"{_cell(median, '.0f')} ({len(got)} of {len(reached)} reached)"
-        lines.append(f"| {label} | | median | {summary} | | | | | |")
+        lines.append(f"| {label} | | median | {summary} | | | | | | |")
     return lines
 
 
@@ -146,7 +149,7 @@ def main() -> None:
     parser.add_argument("--results-dir", type=Path, default=RESULTS, help="where the table is written")
     args = parser.parse_args()
     args.threshold = THRESHOLDS[args.env] if args.threshold is None else args.threshold
-    bare = bare_rate(args.env, args.bare_seconds)
+    bare = {label: bare_rate(args.env, overrides, args.bare_seconds) for label, overrides in args.config}
     results = {seed: run_seed(args, seed, turn) for turn, seed in enumerate(args.seeds)}
     publish(args.out or f"time_to_success_{args.env}", table(args, results, bare), args.results_dir)
 

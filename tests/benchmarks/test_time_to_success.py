@@ -33,4 +33,4 @@ def test_two_configurations_train_side_by_side_and_the_table_reads_their_runs(tm
         label = "small" if run.data.params["algorithm.hidden"] == "[16,16]" else "wide"
         assert any(r.startswith(f"| {label} |") and f"| {run.data.params['seed']} | {first:.0f} | 50 |" in r
                    for r in rows)
-    assert "2 of 2 reached" in table and "Bare env rate (random actions)" in table
+    assert "2 of 2 reached" in table and "Bare env rate: its env under random actions" in table
