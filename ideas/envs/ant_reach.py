@@ -20,12 +20,13 @@ Ant-v5, played the same way without its early end, in 99 of 100 (median first fl
 (``python experiments/ant_random_actions.py --frame-skip 40 --gear 30 --episodes 100 --ant-v5``).
 
 The physics step: by default RK4 at 0.01 s (40 per env step, four evaluations each). MuJoCo's semi-implicit
-Euler at 0.005 s (``integrator=Euler timestep=0.005 frame_skip=80``, the same 0.4 s) costs about half as much
+Euler at 0.005 s (``integrator=Euler timestep=0.005 frame_skip=80``, the same 0.4 s) steps 1.86× as fast
 and keeps the task as far as scripted and random play tell: a scripted trot through AntFourRooms' doorways
-reached 18 of 20 goals (RK4: 19), first after a median of about 65 steps in both, and random actions flipped
-the ant in 2 of 40 episodes (RK4: 1). Euler at 0.01 s is faster still but not the same task (16 of 40 flipped)
-(``benchmarks/ant_physics.py``). Whether it also trains as fast to success is measured side by side in
-BENCHMARKS.md ("Time to 0.8 on AntReach"); until it is shown to, RK4 stays the default.
+reached 18 of 20 goals (RK4: 19), first after a median of 63 steps (RK4: 67), and random actions flipped the
+ant in 0 of 40 episodes (RK4: 1). Euler at 0.01 s is faster still (3.75×) but not the same task (24 of 40
+flipped, the trot 12 of 20) (``benchmarks/ant_physics.py``, BENCHMARKS.md). At sac's default update settings
+the updates bound the speed and Euler trained at 1.01× RK4's env steps/s side by side (docs/tuning.md, "Time
+to success"), so RK4 stays the default.
 """
 
 from __future__ import annotations
