@@ -87,8 +87,12 @@ class TrainingProcess:
         return self.wait()
 
     def run_id(self) -> str | None:
-        """The MLflow run of this directory, once it was created."""
-        if self._run_id is None:
+        """The MLflow run of this directory, once it was created.
+
+        A SQLite store is not opened before the run has built it: a client opening a missing store would build
+        one of its own, which the run's then replaces, and this process would go on reading the replaced file.
+        """
+        if self._run_id is None and self._store_exists():
             from mlflow.tracking import MlflowClient
 
             query = f"tags.`ideas.run_dir` = '{self.run_dir}'"
@@ -109,6 +113,12 @@ class TrainingProcess:
             for key in ("test/success_rate", "time/train_seconds")
         )
         return evaluations(success, seconds)
+
+    def _store_exists(self) -> bool:
+        from ideas.tracking import holds_store
+
+        uri = self.tracking_uri
+        return not uri.startswith("sqlite:///") or holds_store(Path(uri.removeprefix("sqlite:///")))
 
     def _experiments(self) -> list[str]:
         from mlflow.tracking import MlflowClient
