@@ -47,8 +47,7 @@ class DeployedAgent:
         self._spec = load_spec(config)
         self._agent = build_agent(self._spec)
         load(self._agent)
-        self._deterministic = self._agent.test_policy()
-        self._sampled = self._agent.episodes.policy(deterministic=False)
+        self.reset()
 
     @property
     def levels(self) -> int:
@@ -63,8 +62,8 @@ class DeployedAgent:
 
     def reset(self) -> None:
         """Start a new episode: the levels above the bottom propose new subgoals at the next action."""
-        self._deterministic = self._agent.test_policy()
-        self._sampled = self._agent.episodes.policy(deterministic=False)
+        self._deterministic = self.policy()
+        self._sampled = self.policy(deterministic=False)
 
     def act(self, obs: Observation, deterministic: bool = True) -> np.ndarray:
         """The env action (act_dim,) for one goal observation (``observation``, ``achieved_goal``,
@@ -178,8 +177,9 @@ def _read_policy(path: Path) -> dict[str, Any]:
     return state
 
 
-def _from_policy_file(path: Path, source: str) -> DeployedAgent:
-    state = _read_policy(path)
+def _from_policy_file(path: Path, source: str, state: dict[str, Any] | None = None) -> DeployedAgent:
+    """The agent of the policy file at ``path`` (already read: ``state``); its config inside it or beside it."""
+    state = _read_policy(path) if state is None else state
     config = state.get("config")
     if config is None:
         beside = path.parent / CONFIG
@@ -205,6 +205,7 @@ def _from_mlflow(run_id: str, tracking_uri: str | None) -> DeployedAgent:
         except MlflowException as exc:
             reason = str(exc).splitlines()[0][:200]
             raise ConfigError(f"{run_id}: not a run with a {POLICY} in {uri} ({reason})") from None
-        if "config" not in _read_policy(Path(path)):  # a policy file of a run before configs went inside it
+        state = _read_policy(Path(path))
+        if "config" not in state:  # a policy file of a run before configs went inside it
             mlflow.artifacts.download_artifacts(run_id=run_id, artifact_path=CONFIG, dst_path=folder, tracking_uri=uri)
-        return _from_policy_file(Path(path), f"MLflow run {run_id}")
+        return _from_policy_file(Path(path), f"MLflow run {run_id}", state)

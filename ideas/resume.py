@@ -20,6 +20,7 @@ from ideas import mpi
 from ideas.checkpoint import FILENAME, TrainingCheckpoint, unchecked
 from ideas.hyperparameters import ConfigError
 from ideas.settings import absolute_store
+from ideas.tracking import holds_store
 
 # Overrides a resumed run may change: how long it runs and where things are, not what it learns.
 # The tracking URI is not among them: the run lives in the store it was started in.
@@ -94,7 +95,7 @@ def locate(target: str, tracking_uri: str) -> Path:
         "pass the run's output directory or its MLflow run id"
     )
     db = Path(tracking_uri.removeprefix("sqlite:///"))
-    if not RUN_ID.fullmatch(target) or (tracking_uri.startswith("sqlite:///") and not db.is_file()):
+    if not RUN_ID.fullmatch(target) or (tracking_uri.startswith("sqlite:///") and not holds_store(db)):
         raise ConfigError(unknown)
     from mlflow.exceptions import MlflowException
     from mlflow.tracking import MlflowClient
@@ -112,7 +113,7 @@ def locate(target: str, tracking_uri: str) -> Path:
 def recorded_run_problem(uri: str, run_id: str) -> str | None:
     """One line if MLflow run ``run_id`` cannot be continued in the store at ``uri`` (the store or the run is
     missing, or the run or its experiment was deleted), else None. Nothing is created in a missing store."""
-    if uri.startswith("sqlite:///") and not Path(uri.removeprefix("sqlite:///")).is_file():
+    if uri.startswith("sqlite:///") and not holds_store(Path(uri.removeprefix("sqlite:///"))):
         return (
             f"resume: the run's MLflow store {uri} does not exist (moved or deleted); put it back, or start a new "
             "run from the checkpoint's config"

@@ -87,4 +87,3 @@ def claim(directory: Path, resuming: bool) -> IO[str]:
     lock.write(f"process {os.getpid()}\n")
     lock.flush()
     return lock
-

@@ -37,7 +37,7 @@ from ideas.progress import Progress
 from ideas.rendering import record_episode
 from ideas.resume import Resumption
 from ideas.run_directory import RunDirectoryGone, check_present
-from ideas.tracking import MlflowTracker, NullTracker, Tracker, mark_run_failed, param_text
+from ideas.tracking import FAILURE_TAG, MlflowTracker, NullTracker, Tracker, mark_run_failed, param_text
 
 log = logging.getLogger("ideas")
 
@@ -284,7 +284,7 @@ class TrainingRun:
         if mpi.is_root():
             print(f"error: {message}", file=sys.stderr)
             log.info(f"error: {message}")
-        self.tracker.set_tag("ideas.failure", f"rank {mpi.rank()}: {failure_reason(exc)}")
+        self.tracker.set_tag(FAILURE_TAG, f"rank {mpi.rank()}: {failure_reason(exc)}")
         return code
 
     def how_to_continue(self) -> str:
@@ -313,7 +313,7 @@ class TrainingRun:
         store directly."""
         reason = f"rank {mpi.rank()}: {failure_reason(exc)}"
         if mpi.is_root():
-            self.tracker.set_tag("ideas.failure", reason)
+            self.tracker.set_tag(FAILURE_TAG, reason)
         elif self.run_id is not None:
             mark_run_failed(self.spec.run.mlflow.tracking_uri, self.run_id, reason)
 

@@ -603,7 +603,7 @@ def mark_run_failed(tracking_uri: str, run_id: str, reason: str) -> None:
     from mlflow.tracking import MlflowClient
 
     client = MlflowClient(tracking_uri)
-    client.set_tag(run_id, "ideas.failure", reason)
+    client.set_tag(run_id, FAILURE_TAG, reason)
     client.set_terminated(run_id, status="FAILED")
 
 
