@@ -248,12 +248,17 @@ def option_owners(key: str, overrides: list[str], config_dir: Path) -> list[str]
     from hydra.errors import HydraException
     from omegaconf import OmegaConf
 
+    from ideas.algorithm_configs import GROUP, builtin_options
+
     group, _, rest = key.lstrip("+~").partition(".")
-    if not rest or not (config_dir / group).is_dir():
+    options = {p.stem for p in (config_dir / group).glob("*.yaml")}
+    if group == GROUP:
+        options |= set(builtin_options())
+    if not rest or not options:
         return []
     selections = [o for o in overrides if "." not in o.split("=", 1)[0] and not o.startswith(f"{group}=")]
     owners = []
-    for option in sorted(p.stem for p in (config_dir / group).glob("*.yaml")):
+    for option in sorted(options):
         try:
             with initialize_config_dir(config_dir=str(config_dir.resolve()), version_base=None):
                 config = compose("config", overrides=[*selections, f"{group}={option}"])

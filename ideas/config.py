@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ideas import algorithms
+from ideas import algorithm_configs, algorithms
 from ideas.hierarchy_settings import HierarchySettings, level_hyperparameters, parse_hierarchy
 from ideas.hyperparameters import ConfigError, flatten, parse
 from ideas.settings import RunSettings
@@ -19,6 +19,7 @@ if TYPE_CHECKING:
     from ideas.framework import Framework
 
 CONFIG_DIR = Path(__file__).resolve().parent / "conf"  # the one config folder; installed with the package
+algorithm_configs.register()  # the algorithm group's options, from the declarations: before any composition
 
 
 @dataclass(frozen=True)

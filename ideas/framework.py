@@ -1,13 +1,18 @@
 """The framework base class: one level of an agent, and, at the top level, the agent's environment loop.
 
-An algorithm plugin subclasses :class:`Framework`, builds its networks in ``__init__``, declares the state it
-holds (:meth:`Framework.modules`, :meth:`Framework.optimizers`, :meth:`Framework.estimators`) and implements
-:meth:`Framework.act` and :meth:`Framework.train`. The same plugin class learns every level of an agent
-(``hierarchy.levels``): each instance is one level, with its own HER replay and normalisers; the top level owns
-the envs and runs the loop. Everything else happens in the parts the framework composes, so a plugin never
-touches it: ``ideas/replay.py`` (HER buffer, normalisers, subgoal penalties), ``ideas/hierarchy.py`` (episodes
-through the levels), ``ideas/rollouts.py`` (the envs), ``ideas/training_state.py`` (checkpoint state) and MPI
-(gradients averaged in :meth:`Framework.optimize`).
+An algorithm plugin subclasses :class:`Framework` and defines only what makes it that algorithm: its
+``Hyperparameters`` (a dataclass extending :class:`ActorCriticHyperparameters`, which also says how its values
+widen the reward's range), the ``Networks`` it needs (:class:`~ideas.actor_critic.ActorCriticNetworks`), any
+``Estimators`` of its own (running state with ``state_dict``), and :meth:`Framework.train`, one update; a
+plugin of another family may also define :meth:`Framework.act`. The framework builds the declared networks and
+optimisers, holds, checkpoints and synchronises them, and a plugin that redefines anything else it owns is
+refused when its class is defined. The same plugin class learns every level of an agent (``hierarchy.levels``):
+each instance is one level, with its own HER replay and normalisers; the top level owns the envs and runs the
+loop. Everything else happens in the parts the framework composes, so a plugin never touches it:
+``ideas/replay.py`` (HER buffer, normalisers, subgoal penalties), ``ideas/hierarchy.py`` (episodes through the
+levels), ``ideas/rollouts.py`` (the envs), ``ideas/training_state.py`` (checkpoint state) and MPI (gradients
+averaged in :meth:`Framework.optimize`, values reduced by :meth:`Framework.min_over_workers` and
+:meth:`Framework.max_over_workers`).
 """
 
 from __future__ import annotations
@@ -22,8 +27,9 @@ import numpy as np
 import torch
 from torch import nn
 
-from ideas import mpi
-from ideas.algorithms.declarations import FrameworkHyperparameters
+from ideas import actor_critic, mpi
+from ideas.actor_critic import ActorCriticNetworks
+from ideas.algorithms.declarations import ActorCriticHyperparameters, FrameworkHyperparameters
 from ideas.hierarchy import EpisodeRecord, EpisodeRunner
 from ideas.level import Level
 from ideas.loop import LoopObserver, LoopState
@@ -32,8 +38,10 @@ from ideas.replay import Batch, LevelReplay
 from ideas.settings import RunSettings
 from ideas.training_state import declared_parts, level_state, load_level_state, parameter_digest
 
-__all__ = ["Batch", "Framework", "FrameworkHyperparameters", "TrainingDiverged"]
+__all__ = ["ActorCriticHyperparameters", "Batch", "Framework", "FrameworkHyperparameters", "TrainingDiverged"]
 
+# What a plugin class may define among the names the framework's class has: everything else is the framework's.
+PLUGIN_DEFINES = frozenset({"Hyperparameters", "Networks", "Estimators", "train", "act"})
 SPARSE_REWARD_BOUNDS = (-1.0, 0.0)  # every goal env here: -1 while the goal is missed, 0 once it is reached
 
 
@@ -53,19 +61,37 @@ def uses_bf16(precision: str, device: torch.device) -> bool:
 class Framework(abc.ABC):
     """Base class of every algorithm plugin: one level of an agent.
 
-    Subclasses declare ``Hyperparameters`` (a dataclass extending :class:`FrameworkHyperparameters`),
-    build their networks in ``__init__`` after calling ``super().__init__``, declare what they hold in
-    :meth:`modules` and :meth:`optimizers` (and :meth:`estimators`), and implement :meth:`act` and :meth:`train`.
+    A plugin declares ``Hyperparameters``, ``Networks`` and ``Estimators`` and implements :meth:`train`
+    (and, for a policy that is not ``actor(inputs, deterministic)[0]``, :meth:`act`); it defines nothing
+    else of this class (:data:`PLUGIN_DEFINES`) and no ``__init__``. The framework puts each declared network,
+    optimiser and estimator on the instance under its name (``self.actor``, ``self.critics``,
+    ``self.target_critics``, ``self.critic_optimizer``, ...; see :class:`~ideas.actor_critic.ActorCriticNetworks`).
 
     Attributes a plugin uses: ``hp``, ``run``, ``device``, ``input_dim`` (observation + goal), ``act_dim`` (the
-    env's action at the bottom level, a subgoal above it) and ``space`` (:class:`~ideas.level.LevelSpace`).
+    env's action at the bottom level, a subgoal above it), ``space`` (:class:`~ideas.level.LevelSpace`), ``loop``
+    (:class:`~ideas.loop.LoopState`) and ``rank``.
     """
 
-    Hyperparameters: ClassVar[type] = FrameworkHyperparameters
+    Hyperparameters: ClassVar[type] = ActorCriticHyperparameters
+    Networks: ClassVar[ActorCriticNetworks] = ActorCriticNetworks()
+    # name -> factory(hp) of state with state_dict / load_state_dict (a running estimate), put on the instance
+    Estimators: ClassVar[dict[str, Callable[[Any], Any]]] = {}
     # Grad mode of the per-step policy call in the rollouts (A/B: benchmarks/rollout_speed.py).
     rollout_grad_mode: ClassVar[type] = torch.inference_mode
 
-    def __init__(self, level: Level, hp: FrameworkHyperparameters, run: RunSettings) -> None:
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        """Refuse a plugin class that redefines what the framework owns (a method or attribute of this class
+        other than :data:`PLUGIN_DEFINES`), so that nothing is overwritten by accident."""
+        super().__init_subclass__(**kwargs)
+        owned = {name for name in vars(Framework) if not name.startswith("__")} | {"__init__"}
+        clashes = sorted((owned - PLUGIN_DEFINES) & set(vars(cls)))
+        if clashes:
+            raise TypeError(
+                f"{cls.__name__} redefines {', '.join(clashes)}, which the framework owns: a plugin defines only "
+                f"{', '.join(sorted(PLUGIN_DEFINES))} (docs/adding_an_algorithm.md)"
+            )
+
+    def __init__(self, level: Level, hp: ActorCriticHyperparameters, run: RunSettings) -> None:
         self.hp = hp
         self.run = run
         self.space = level.space
@@ -85,39 +111,45 @@ class Framework(abc.ABC):
         # One loop position for all levels, so a plugin reads the epoch (self.loop.epoch) at any level.
         self.loop = level.below.loop if level.below else LoopState()
         self.stop_requested = False
+        networks = actor_critic.build(self.Networks, self.input_dim, self.act_dim, hp, self.device)
+        self._networks, self._optimizers = networks.modules, networks.optimizers
+        self._estimators = {name: make(hp) for name, make in self.Estimators.items()}
+        for name, part in (self._networks | self._optimizers | self._estimators).items():
+            setattr(self, name, part)
 
     # ----------------------------------------------------------------- plugin interface
-    @abc.abstractmethod
-    def act(self, inputs: torch.Tensor, deterministic: bool) -> torch.Tensor:
-        """Actions (B, act_dim) in [-1, 1] for normalised inputs (B, input_dim)."""
-
     @abc.abstractmethod
     def train(self, batch: Batch) -> dict[str, torch.Tensor]:
         """One update on ``batch``; returns scalar tensors to average over the epoch and log as ``train/<key>``."""
 
-    @abc.abstractmethod
-    def modules(self) -> dict[str, nn.Module]:
-        """Every module holding trained state (networks, target networks, temperature), by name: checkpointed,
-        broadcast from rank 0 at the start and compared across workers at the end."""
+    def act(self, inputs: torch.Tensor, deterministic: bool) -> torch.Tensor:
+        """Actions (B, act_dim) in [-1, 1] for normalised inputs (B, input_dim): the actor's (a sample, or its
+        deterministic action)."""
+        return self.actor(inputs, deterministic)[0]
 
-    @abc.abstractmethod
+    # ----------------------------------------------------------------- what the framework holds
+    def modules(self) -> dict[str, nn.Module]:
+        """Every declared network (target networks and temperature included), by name: checkpointed, broadcast
+        from rank 0 at the start and compared across workers at the end."""
+        return dict(self._networks)
+
     def optimizers(self) -> dict[str, torch.optim.Optimizer]:
-        """Every optimiser, by name (checkpointed)."""
+        """Every optimiser of the declared networks, by name (checkpointed)."""
+        return dict(self._optimizers)
 
     def estimators(self) -> dict[str, Any]:
-        """Any other state with ``state_dict`` / ``load_state_dict`` (a running estimate of the plugin's), by
-        name (checkpointed)."""
-        return {}
+        """The plugin's declared ``Estimators``, built, by name (checkpointed)."""
+        return dict(self._estimators)
 
     def policy_state(self) -> dict[str, torch.Tensor]:
-        """The plugin's weights a deployed policy needs (the framework adds the normalisers)."""
-        return {}
+        """The actor's weights, what a deployed policy needs besides the normalisers the framework adds."""
+        return {f"actor.{k}": v for k, v in self.actor.state_dict().items()}
 
     # ----------------------------------------------------------------- services for plugins
     def reward_bounds(self) -> tuple[float, float]:
-        """The range [r_min, r_max] of one step's reward in the plugin's TD target (the env's sparse reward);
-        a plugin that adds a bonus to the reward widens it."""
-        return SPARSE_REWARD_BOUNDS
+        """The range [r_min, r_max] of one step's reward in the plugin's TD target: the env's sparse reward,
+        widened as the plugin's hyperparameters declare (``Hyperparameters.reward_bounds``)."""
+        return self.hp.reward_bounds(*SPARSE_REWARD_BOUNDS)
 
     def return_range(self) -> tuple[float, float]:
         """The range of the level's values: [r_min/(1-γ), r_max/(1-γ)] for a flat agent; in a hierarchy
@@ -147,6 +179,14 @@ class Framework(abc.ABC):
         if self.world_size > 1:
             mpi.average_gradients(p for group in optimizer.param_groups for p in group["params"])
         optimizer.step()
+
+    def min_over_workers(self, value: float) -> float:
+        """The smallest of every MPI worker's ``value`` (``value`` itself with one worker)."""
+        return float(mpi.allreduce_min(np.array([value]))[0])
+
+    def max_over_workers(self, value: float) -> float:
+        """The largest of every MPI worker's ``value`` (``value`` itself with one worker)."""
+        return float(mpi.allreduce_max(np.array([value]))[0])
 
     # ----------------------------------------------------------------- acting
     def policy_action(self, observation: np.ndarray, goal: np.ndarray, deterministic: bool) -> np.ndarray:

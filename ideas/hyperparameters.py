@@ -2,7 +2,7 @@
 
 A plugin declares its hyperparameters as a frozen dataclass whose fields are made with
 :func:`hyper`: each field carries a type, a default, an allowed range or set of choices and a
-one-line help text. :func:`parse` turns the mapping Hydra composed (``ideas/conf/algorithm/<name>.yaml``
+one-line help text. :func:`parse` turns the mapping Hydra composed (``algorithm=<name>``, the declared defaults
 plus command-line overrides) into an instance of that dataclass, or raises :class:`ConfigError`
 with one line naming the key and what is allowed.
 """

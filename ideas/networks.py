@@ -1,4 +1,4 @@
-"""Neural networks of the actor-critic: a squashed-Gaussian actor and a batched critic ensemble."""
+"""Neural networks of the actor-critic: a squashed-Gaussian actor, a batched critic ensemble, SAC's temperature."""
 
 from __future__ import annotations
 
@@ -100,3 +100,16 @@ class CriticEnsemble(nn.Module):
         for layer in self.layers[:-1]:
             x = F.relu(layer(x))
         return fp32_layer(self.layers[-1], x).squeeze(-1)
+
+
+class Temperature(nn.Module):
+    """The entropy temperature α = exp(log α), learned or fixed."""
+
+    def __init__(self, initial: float, learnable: bool) -> None:
+        super().__init__()
+        self.log_alpha = nn.Parameter(torch.tensor(math.log(initial)), requires_grad=learnable)
+
+    @property
+    def alpha(self) -> torch.Tensor:
+        """α as a 0-d tensor."""
+        return self.log_alpha.exp()

@@ -1,4 +1,5 @@
-"""One truth for defaults: the YAML files under ideas/conf/, the declared dataclasses and the env constructors agree."""
+"""One truth for defaults: the YAML files under ideas/conf/, the declared dataclasses and the env constructors agree;
+the algorithm group's options are generated from the declarations."""
 
 import inspect
 
@@ -12,13 +13,16 @@ from ideas.envs.registry import ENVS
 from ideas.settings import RunSettings
 from tests.conftest import compose_spec
 
-ALGORITHMS = sorted(p.stem for p in (CONFIG_DIR / "algorithm").glob("*.yaml"))
 
-
-@pytest.mark.parametrize("name", ALGORITHMS)
-def test_an_algorithm_yaml_sets_exactly_its_declared_defaults(name):
+@pytest.mark.parametrize("name", sorted(algorithms.BUILTIN))
+def test_a_builtin_algorithm_composes_to_exactly_its_declared_defaults(name):
     spec = compose_spec(f"algorithm={name}")  # FetchReach brings no algorithm settings of its own
     assert spec.algorithm_hp == algorithms.load(name, None).Hyperparameters()
+    assert spec.algorithm_name == name
+
+
+def test_no_algorithm_default_is_written_in_a_yaml_file():
+    assert not list((CONFIG_DIR / "algorithm").glob("*.yaml"))
 
 
 def test_the_run_defaults_of_config_yaml_are_the_declared_ones():

@@ -1,7 +1,8 @@
 """The hyperparameter declarations of the framework and of the built-in plugins, in a module without torch, so
 that a bad ``algorithm.*`` value is refused before torch is imported. Each plugin names its declaration as its
 ``Hyperparameters`` (``ideas/algorithms/sac.py``, ``ideas/algorithms/variance_sac.py``); a plugin of your own
-declares its hyperparameters in its own module.
+declares its hyperparameters in its own module. A declaration also says what its values do to the range of
+one step's reward in the TD target (:meth:`FrameworkHyperparameters.reward_bounds`), which bounds the values.
 """
 
 from __future__ import annotations
@@ -38,15 +39,26 @@ class FrameworkHyperparameters:
         False, "clip TD targets to the discounted return's range [r_min/(1-γ), r_max/(1-γ)] (baselines' HER)"
     )
 
+    def reward_bounds(self, env_low: float, env_high: float) -> tuple[float, float]:
+        """The range of one step's reward in the TD target, given the env's reward range: the env's own,
+        unless a plugin's hyperparameters add to the reward."""
+        return env_low, env_high
+
 
 @dataclass(frozen=True)
-class SACHyperparameters(FrameworkHyperparameters):
-    """SAC's hyperparameters (plus the framework's replay and schedule settings)."""
+class ActorCriticHyperparameters(FrameworkHyperparameters):
+    """What the framework needs to build an actor-critic's networks (``ideas/actor_critic.py``)."""
 
     n_critics: int = hyper(2, "critics in the ensemble; their minimum forms the target", low=1)
     tau: float = hyper(0.05, "Polyak rate of the target critics", low=0.0, high=1.0, low_open=True)
     actor_lr: float = hyper(1e-3, "Adam learning rate of the actor", low=0.0, low_open=True)
     critic_lr: float = hyper(1e-3, "Adam learning rate of the critics", low=0.0, low_open=True)
+
+
+@dataclass(frozen=True)
+class SACHyperparameters(ActorCriticHyperparameters):
+    """SAC's hyperparameters (plus the framework's replay, schedule and network settings)."""
+
     alpha_lr: float = hyper(1e-3, "Adam learning rate of log α", low=0.0, low_open=True)
     alpha: float = hyper(0.1, "initial temperature α (fixed if learn_alpha=false)", low=0.0, low_open=True)
     learn_alpha: bool = hyper(True, "learn α towards the target entropy -dim(A)")
@@ -70,3 +82,14 @@ class VarianceSACHyperparameters(SACHyperparameters):
     var_momentum: float = hyper(
         0.99, "EMA momentum of the Var_min / Var_max estimates (0: last batch only)", low=0.0, high=1.0, high_open=True
     )
+
+    def reward_bounds(self, env_low: float, env_high: float) -> tuple[float, float]:
+        """With the bonus S in [0, 1]: (1-λ)·r + λ·S (eq. 10) or r + λ·S (eq. 11); without the bonus
+        (``bonus=false``) the λ·S term is 0."""
+        reward_weight = 1.0 - self.lam if self.target == "eq10" else 1.0
+        return reward_weight * env_low, reward_weight * env_high + self.bonus_weight
+
+    @property
+    def bonus_weight(self) -> float:
+        """The weight of S in the TD target: λ, or 0 in the ablation without the bonus (``bonus=false``)."""
+        return self.lam if self.bonus else 0.0

@@ -5,73 +5,29 @@ Equation numbers refer to *Curious Learning with Multiple Soft Actor-Critics*, S
 
 from __future__ import annotations
 
-import copy
-import math
-
 import torch
-from torch import nn
 
+from ideas.actor_critic import ActorCriticNetworks
 from ideas.algorithms.declarations import SACHyperparameters
 from ideas.framework import Batch, Framework
-from ideas.level import Level
-from ideas.networks import CriticEnsemble, SquashedGaussianActor
-from ideas.settings import RunSettings
-
-
-class Temperature(nn.Module):
-    """The entropy temperature α = exp(log α), learned or fixed."""
-
-    def __init__(self, initial: float, learnable: bool) -> None:
-        super().__init__()
-        self.log_alpha = nn.Parameter(torch.tensor(math.log(initial)), requires_grad=learnable)
-
-    @property
-    def alpha(self) -> torch.Tensor:
-        """α as a 0-d tensor."""
-        return self.log_alpha.exp()
+from ideas.networks import SquashedGaussianActor
 
 
 class SAC(Framework):
-    """SAC with ``n_critics`` target critics whose minimum is bootstrapped (eq. 8)."""
+    """SAC with ``n_critics`` target critics whose minimum is bootstrapped (eq. 8).
+
+    The framework builds what ``Networks`` declares: ``actor``, ``critics``, ``target_critics`` and
+    ``temperature``, with ``actor_optimizer``, ``critic_optimizer`` and ``alpha_optimizer``.
+    """
 
     Hyperparameters = SACHyperparameters
+    Networks = ActorCriticNetworks(actor=SquashedGaussianActor, target_critics=True, temperature=True)
     hp: SACHyperparameters
 
-    def __init__(self, level: Level, hp: SACHyperparameters, run: RunSettings) -> None:
-        super().__init__(level, hp, run)
-        self.actor = SquashedGaussianActor(self.input_dim, self.act_dim, hp.hidden).to(self.device)
-        self.critics = CriticEnsemble(hp.n_critics, self.input_dim, self.act_dim, hp.hidden).to(self.device)
-        self.target_critics = copy.deepcopy(self.critics).requires_grad_(False)
-        self.temperature = Temperature(hp.alpha, hp.learn_alpha).to(self.device)
-        self.target_entropy = -float(self.act_dim)
-        self.actor_optimizer = torch.optim.Adam(self.actor.parameters(), lr=hp.actor_lr)
-        self.critic_optimizer = torch.optim.Adam(self.critics.parameters(), lr=hp.critic_lr)
-        self.alpha_optimizer = torch.optim.Adam(self.temperature.parameters(), lr=hp.alpha_lr)
-
-    def modules(self) -> dict[str, nn.Module]:
-        """Actor, critics, target critics and temperature."""
-        return {
-            "actor": self.actor,
-            "critics": self.critics,
-            "target_critics": self.target_critics,
-            "temperature": self.temperature,
-        }
-
-    def optimizers(self) -> dict[str, torch.optim.Optimizer]:
-        """The actor's, the critics' and the temperature's Adam."""
-        return {
-            "actor_optimizer": self.actor_optimizer,
-            "critic_optimizer": self.critic_optimizer,
-            "alpha_optimizer": self.alpha_optimizer,
-        }
-
-    def policy_state(self) -> dict[str, torch.Tensor]:
-        """The actor's weights."""
-        return {f"actor.{k}": v for k, v in self.actor.state_dict().items()}
-
-    def act(self, inputs: torch.Tensor, deterministic: bool) -> torch.Tensor:
-        """Sample (or, deterministically, tanh of the mean) actions (B, act_dim)."""
-        return self.actor(inputs, deterministic)[0]
+    @property
+    def target_entropy(self) -> float:
+        """The entropy α is tuned towards: -dim(A)."""
+        return -float(self.act_dim)
 
     def train(self, batch: Batch) -> dict[str, torch.Tensor]:
         """One SAC update on the soft TD target of eq. (8)."""

@@ -7,22 +7,21 @@ equation numbers are the paper's). With N target critics Q̄_i and a' ~ π(·|s'
 * eq. (10) y = (1 - λ)·r + γ·(min_i Q̄_i(s', a') - α·log π(a'|s')) + λ·S
 * eq. (11) y = r + γ·min_i Q̄_i(s', a') + (1 - λ)·γ·α·H + λ·S,  H ≈ -log π(a'|s')
 
-What differs from SAC: :meth:`VarianceSAC.train` (the target), the hyperparameters it adds, the Var_min /
-Var_max estimates it keeps (declared in :meth:`VarianceSAC.estimators`, so they are checkpointed) and the reward
-bounds the bonus widens (:meth:`VarianceSAC.reward_bounds`). SAC's update sequence is inherited.
+What differs from SAC: :meth:`VarianceSAC.train` (the target), the hyperparameters it adds (with the reward
+bounds the bonus widens, ``VarianceSACHyperparameters.reward_bounds``) and the Var_min / Var_max estimates it
+keeps (declared in ``Estimators``, so they are checkpointed). SAC's update sequence is inherited.
 """
 
 from __future__ import annotations
 
-import numpy as np
+from collections.abc import Callable
+from typing import Any, ClassVar
+
 import torch
 
-from ideas import mpi
 from ideas.algorithms.declarations import VarianceSACHyperparameters
 from ideas.algorithms.sac import SAC
 from ideas.framework import Batch
-from ideas.level import Level
-from ideas.settings import RunSettings
 
 EPS = 1e-8
 
@@ -44,10 +43,13 @@ class VarianceRange:
         self.high = 0.0
         self.initialised = False
 
-    def update(self, variance: torch.Tensor) -> None:
-        """Fold a batch of variances (B,) into the estimates."""
-        low = mpi.allreduce_min(np.array([variance.min().item()]))[0]
-        high = mpi.allreduce_max(np.array([variance.max().item()]))[0]
+    @classmethod
+    def of(cls, hp: VarianceSACHyperparameters) -> VarianceRange:
+        """The estimates at the hyperparameters' momentum ``var_momentum``."""
+        return cls(hp.var_momentum)
+
+    def update(self, low: float, high: float) -> None:
+        """Fold a batch's smallest and largest variance (over all workers) into the estimates."""
         if not self.initialised:
             self.low, self.high, self.initialised = float(low), float(high), True
             return
@@ -76,21 +78,16 @@ class VarianceSAC(SAC):
     """SAC whose TD target carries the normalised variance of its N target critics as a curiosity bonus."""
 
     Hyperparameters = VarianceSACHyperparameters
+    Estimators: ClassVar[dict[str, Callable[..., Any]]] = {"variance_range": VarianceRange.of}  # eq. (9)'s range
     hp: VarianceSACHyperparameters
-
-    def __init__(self, level: Level, hp: VarianceSACHyperparameters, run: RunSettings) -> None:
-        super().__init__(level, hp, run)
-        self.variance_range = VarianceRange(hp.var_momentum)
-
-    def estimators(self) -> dict[str, VarianceRange]:
-        """The running Var_min / Var_max of eq. (9)."""
-        return {"variance_range": self.variance_range}
+    variance_range: VarianceRange
 
     def train(self, batch: Batch) -> dict[str, torch.Tensor]:
         """One update with the curious TD target of eq. (10) or eq. (11)."""
         next_q, next_log_prob = self.next_action_values(batch.next_inputs)
         variance = next_q.var(0, correction=0)
-        self.variance_range.update(variance)
+        low, high = self.min_over_workers(variance.min().item()), self.max_over_workers(variance.max().item())
+        self.variance_range.update(low, high)
         curiosity = self.variance_range.normalise(variance)
         target = self.curious_target(batch.rewards, batch.discounts, next_q, next_log_prob, curiosity)
         return self.update(batch, target) | {
@@ -99,18 +96,6 @@ class VarianceSAC(SAC):
             "var_min": torch.tensor(self.variance_range.low),
             "var_max": torch.tensor(self.variance_range.high),
         }
-
-    def reward_bounds(self) -> tuple[float, float]:
-        """The range of one step's reward with the bonus S in [0, 1]: (1-λ)·r + λ·S (eq. 10) or r + λ·S (eq. 11);
-        without the bonus (``bonus=false``) the λ·S term is 0."""
-        low, high = super().reward_bounds()
-        reward_weight = 1.0 - self.hp.lam if self.hp.target == "eq10" else 1.0
-        return reward_weight * low, reward_weight * high + self.bonus_weight
-
-    @property
-    def bonus_weight(self) -> float:
-        """The weight of S in the TD target: λ, or 0 in the ablation without the bonus (``bonus=false``)."""
-        return self.hp.lam if self.hp.bonus else 0.0
 
     def curious_target(
         self,
@@ -123,7 +108,7 @@ class VarianceSAC(SAC):
         """The TD target y (B,) from rewards r (B,), discounts γ (B,), Q̄_i(s', a') (N, B), log π(a'|s') (B,)
         and S (B,); with n-step returns r and γ are the n-step reward and γ^m (:class:`~ideas.framework.Batch`)."""
         lam, gamma = self.hp.lam, discounts
-        bonus = self.bonus_weight * curiosity
+        bonus = self.hp.bonus_weight * curiosity
         alpha = self.temperature.alpha.detach()
         min_q = next_q.min(0).values
         if self.hp.target == "eq10":

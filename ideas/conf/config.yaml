@@ -1,6 +1,7 @@
 # Defaults of every run; override any key on the command line, e.g. `seed=3 algorithm.gamma=0.98`.
-# Order: these run defaults first, then the algorithm's file, then the env's file (which may set the budget,
-# evaluation and framework-level algorithm settings its task needs), then the command line, which always wins.
+# Order: these run defaults first, then the algorithm's (its declared defaults, ideas/algorithm_configs.py), then the
+# env's file (which may set the budget, evaluation and framework-level algorithm settings its task needs), then the
+# command line, which always wins.
 defaults:
   - _self_
   - algorithm: sac

@@ -25,10 +25,10 @@ def vsac(*overrides):
 
 def test_variance_normalisation_of_eq9_by_hand():
     vr = VarianceRange(momentum=0.5)
-    vr.update(torch.tensor([1.0, 3.0, 5.0]))
+    vr.update(1.0, 5.0)  # the first batch's smallest and largest variance
     assert (vr.low, vr.high) == (1.0, 5.0)
     torch.testing.assert_close(vr.normalise(torch.tensor([1.0, 2.0, 5.0])), torch.tensor([0.0, 0.25, 1.0]))
-    vr.update(torch.tensor([3.0, 9.0]))  # EMA: low = 0.5·1 + 0.5·3 = 2, high = 0.5·5 + 0.5·9 = 7
+    vr.update(3.0, 9.0)  # EMA: low = 0.5·1 + 0.5·3 = 2, high = 0.5·5 + 0.5·9 = 7
     assert (vr.low, vr.high) == (2.0, 7.0)
     s = vr.normalise(torch.tensor([0.0, 4.5, 100.0]))
     torch.testing.assert_close(s, torch.tensor([0.0, 0.5, 1.0]))
@@ -36,7 +36,7 @@ def test_variance_normalisation_of_eq9_by_hand():
 
 def test_s_is_defined_when_the_variance_range_is_empty():
     vr = VarianceRange(momentum=0.9)
-    vr.update(torch.tensor([2.0, 2.0]))
+    vr.update(2.0, 2.0)
     s = vr.normalise(torch.tensor([2.0, 2.0, 3.0]))
     assert torch.isfinite(s).all()
     torch.testing.assert_close(s, torch.tensor([0.0, 0.0, 1.0]))
