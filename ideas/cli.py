@@ -214,7 +214,7 @@ def claim_on_root(output_dir: Path, resuming: bool) -> IO[str] | None:
 def check_tracking(uri: str, experiment: str) -> None:
     """Raise ConfigError if runs cannot be recorded in ``experiment`` at ``uri`` (rank 0 checks, every rank
     gets its answer)."""
-    from ideas.tracking import experiment_problem, tracking_uri_problem
+    from ideas.store_checks import experiment_problem, tracking_uri_problem
 
     problem = None
     if mpi.is_root():

@@ -20,7 +20,7 @@ from ideas import mpi
 from ideas.checkpoint import FILENAME, TrainingCheckpoint, unchecked
 from ideas.hyperparameters import ConfigError
 from ideas.settings import absolute_store
-from ideas.tracking import holds_store
+from ideas.store_checks import holds_store
 
 # Overrides a resumed run may change: how long it runs and where things are, not what it learns.
 # The tracking URI is not among them: the run lives in the store it was started in.

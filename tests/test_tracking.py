@@ -19,14 +19,8 @@ from pathlib import Path
 import pytest
 from mlflow.tracking import MlflowClient
 
-from ideas.tracking import (
-    SUPPORTED,
-    MlflowTracker,
-    experiment_problem,
-    quiet_mlflow_logs,
-    store_lock,
-    tracking_uri_problem,
-)
+from ideas.store_checks import SUPPORTED, experiment_problem, tracking_uri_problem
+from ideas.tracking import MlflowTracker, quiet_mlflow_logs, store_lock
 from tests.conftest import TINY, TRAIN, experiment_id, run_train, tracking_uri
 
 
@@ -186,8 +180,8 @@ def test_an_in_memory_store_is_refused_before_anything_is_written(tmp_path, monk
 
 
 def test_a_locked_store_is_waited_for_then_named_as_locked_not_damaged(tmp_path, monkeypatch, capsys):
-    monkeypatch.setattr("ideas.tracking.LOCK_WAIT_S", 2.0)
-    monkeypatch.setattr("ideas.tracking.LOCK_NOTICE_S", 0.5)
+    monkeypatch.setattr("ideas.store_checks.LOCK_WAIT_S", 2.0)
+    monkeypatch.setattr("ideas.store_checks.LOCK_NOTICE_S", 0.5)
     db = fake_store(tmp_path)
     holder = exclusive_lock(db)
     started = time.monotonic()
@@ -205,7 +199,7 @@ def test_a_locked_store_is_waited_for_then_named_as_locked_not_damaged(tmp_path,
 
 
 def test_a_store_freed_while_waiting_is_used(tmp_path, monkeypatch):
-    monkeypatch.setattr("ideas.tracking.LOCK_WAIT_S", 60.0)
+    monkeypatch.setattr("ideas.store_checks.LOCK_WAIT_S", 60.0)
     holder = exclusive_lock(fake_store(tmp_path))
     threading.Timer(1.0, holder.rollback).start()
     started = time.monotonic()

@@ -115,7 +115,7 @@ class TrainingProcess:
         return evaluations(success, seconds)
 
     def _store_exists(self) -> bool:
-        from ideas.tracking import holds_store
+        from ideas.store_checks import holds_store
 
         uri = self.tracking_uri
         return not uri.startswith("sqlite:///") or holds_store(Path(uri.removeprefix("sqlite:///")))
