@@ -5,13 +5,15 @@ Loads the run's checkpoint and plays test episodes as the test policy does (uppe
 reset from seeds 5000, 5001, …). One panel per episode, seen from above (the goal's first two coordinates, x
 and y, of its first point: the gripper, the torso, the first block): the path of the achieved goal, every
 subgoal the upper level proposed (numbered, with a line from where it was proposed), the start and the goal
-with the env's success threshold around it (a disc seen from above: a 3-D goal also needs its height). The
+with the env's success threshold around it (a disc seen from above: a 3-D goal also needs its height), and
+the walls of a MuJoCo env's arena (its box geoms named ``*wall*``: AntFourRooms' rooms and doorways). The
 panel's title gives the episode's final-step success.
 """
 
 from __future__ import annotations
 
 import argparse
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -37,6 +39,29 @@ class Trace:
     success: float = 0.0
 
 
+@dataclass(frozen=True)
+class Wall:
+    """A wall seen from above: the centre (2,) and half-sizes (2,) of an axis-aligned box."""
+
+    centre: np.ndarray
+    half: np.ndarray
+
+
+def walls(env: object) -> list[Wall]:
+    """The box geoms named ``*wall*`` of a MuJoCo env's model, seen from above; none for other envs."""
+    model = getattr(getattr(env, "unwrapped", env), "model", None)
+    if model is None:
+        return []
+    import mujoco
+
+    boxes = []
+    for i in range(model.ngeom):
+        name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, i) or ""
+        if "wall" in name and model.geom_type[i] == mujoco.mjtGeom.mjGEOM_BOX:
+            boxes.append(Wall(model.geom_pos[i][:2].copy(), model.geom_size[i][:2].copy()))
+    return boxes
+
+
 def top_view(goal: np.ndarray) -> np.ndarray:
     """The x, y of a goal's first point; ``goal`` is (3 k,)."""
     return np.asarray(goal, np.float64)[:2]
@@ -60,10 +85,13 @@ def play(agent: Framework, seed: int) -> Trace:
     return trace
 
 
-def figure(traces: list[Trace], threshold: float, title: str) -> Figure:
-    """One panel per trace (module docstring)."""
+def figure(traces: list[Trace], threshold: float, title: str, arena: Sequence[Wall] = ()) -> Figure:
+    """One panel per trace, with the walls of ``arena`` (module docstring)."""
     fig, axes = plt.subplots(1, len(traces), figsize=(4.2 * len(traces), 4.4), dpi=100, squeeze=False)
     for i, (ax, trace) in enumerate(zip(axes[0], traces, strict=True)):
+        for wall in arena:
+            corner = wall.centre - wall.half
+            ax.add_patch(plt.Rectangle(corner, *(2 * wall.half), color="dimgray", alpha=0.8, lw=0))
         path = np.asarray(trace.path)
         ax.plot(path[:, 0], path[:, 1], color="tab:blue", lw=1.2, label="achieved goal")
         for n, (origin, subgoal) in enumerate(trace.proposals, start=1):
@@ -83,9 +111,9 @@ def figure(traces: list[Trace], threshold: float, title: str) -> Figure:
     return fig
 
 
-def draw(traces: list[Trace], threshold: float, title: str, out: Path) -> Path:
-    """The figure of ``traces`` written as a PNG at ``out``."""
-    fig = figure(traces, threshold, title)
+def draw(traces: list[Trace], threshold: float, title: str, out: Path, arena: Sequence[Wall] = ()) -> Path:
+    """The figure of ``traces`` (and the walls of ``arena``) written as a PNG at ``out``."""
+    fig = figure(traces, threshold, title, arena)
     fig.savefig(out)
     plt.close(fig)
     return out
@@ -102,7 +130,8 @@ def main() -> None:
     title = (f"{config['env']['name']}, {config['algorithm']['name']}, two levels "
              f"(H {agent.levels[1].space.steps_per_action}), seed {config['seed']}, "
              f"after {agent.loop.env_steps:,} env steps")
-    print(draw(traces, agent.episodes.envs.test.unwrapped.distance_threshold, title, args.out))
+    env = agent.episodes.envs.test
+    print(draw(traces, env.unwrapped.distance_threshold, title, args.out, walls(env)))
 
 
 if __name__ == "__main__":

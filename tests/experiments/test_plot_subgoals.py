@@ -1,10 +1,13 @@
 """experiments/plot_subgoals.py records what its figure shows: on the point line (tests/point_line.py) with
-scripted levels, the path of the achieved goal and every subgoal with the point it was proposed from."""
+scripted levels, the path of the achieved goal and every subgoal with the point it was proposed from; the walls of
+AntFourRooms' arena, rooms and doorways, read from its model."""
 
 from __future__ import annotations
 
 import numpy as np
 
+from ideas.envs.ant_four_rooms import ARENA, wall_segments
+from ideas.envs.registry import ENVS, make_env
 from tests.conftest import load_script
 from tests.test_hierarchy import point_agent, script
 
@@ -35,3 +38,18 @@ def test_the_figure_has_one_panel_per_episode_with_its_subgoals(tmp_path):
     # Per panel: one marker per subgoal, and the start.
     assert [sum(len(c.get_offsets()) for c in ax.collections) for ax in panels] == [1 + 1, 2 + 1]
     assert plot.draw([one], 0.1, "one episode", tmp_path / "subgoals.png").is_file()
+
+
+def test_the_four_rooms_walls_are_the_arenas_four_and_the_six_pieces_between_its_doorways():
+    plot = load_script("experiments/plot_subgoals.py")
+    params = ENVS["AntFourRooms"].Parameters()
+    found = plot.walls(make_env("AntFourRooms", params))
+    assert len(found) == 4 + 6
+    inner = [(tuple(c), tuple(h)) for c, h in wall_segments(params.door_width)]
+    for centre, half in inner:
+        assert any(np.allclose(w.centre, centre) and np.allclose(w.half, half) for w in found)
+    outer = [w for w in found if np.abs(w.centre).max() > ARENA]  # the arena's walls stand just outside ±ARENA
+    assert len(outer) == 4
+    fig = plot.figure([plot.Trace(path=[np.zeros(2), np.ones(2)], goal=np.ones(2))], 0.4, "arena", found)
+    (panel,) = fig.axes
+    assert sum(type(p).__name__ == "Rectangle" for p in panel.patches) == 10
