@@ -65,9 +65,11 @@ class Trials:
         pruned.
 
         Raises:
-            RuntimeError: the run failed (an exit code other than 0, or 130 for the stop).
+            RuntimeError: the run failed (an exit code other than 0, or 130 for the stop), or it was stopped from
+                outside (Ctrl-C, the search ended) before the cap: a trial cut short is not scored as if capped.
         """
         reported: set[int] = set()
+        capped = False
         while run.poll() is None:
             time.sleep(self.poll_seconds)
             history = run.history()
@@ -80,10 +82,18 @@ class Trials:
                     run.stop()
                     return True
             if history and history[-1].train_seconds > self.spec.seconds_cap:
+                capped = True
                 run.stop()
         code = run.wait()
         if code not in (0, 130):
             raise RuntimeError(f"trial {trial.number}: training exited with code {code}; see {run.run_dir}.out")
+        if code == 130 and not capped:
+            history = run.history()
+            trained = history[-1].train_seconds if history else 0.0
+            raise RuntimeError(
+                f"trial {trial.number}: stopped from outside after {trained:.0f} s of training, before the cap "
+                f"({self.spec.seconds_cap:g} s): not scored (marked failed, not counted towards the trials)"
+            )
         return False
 
 

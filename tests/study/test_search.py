@@ -11,7 +11,7 @@ from mlflow.tracking import MlflowClient
 from ideas.hyperparameters import ConfigError
 from ideas.study.search import SearchSpec, minute_shortfalls, objective, suggest
 from ideas.study.time_to_success import Evaluation
-from tests.conftest import ROOT
+from tests.conftest import ROOT, load_script
 
 HISTORY = [Evaluation(10, 50.0, 0.2), Evaluation(20, 130.0, 0.9), Evaluation(30, 200.0, 0.6)]
 
@@ -88,3 +88,32 @@ def test_two_tiny_trials_are_ordinary_mlflow_runs_and_the_search_continues_where
     assert again.returncode == 0, again.stderr
     assert len(client.search_runs([experiment.experiment_id])) == 2  # both trials were done: nothing new trained
     assert again.stdout.count("| COMPLETE |") == 2
+
+
+class StoppedRun:
+    """A trial's training run that was stopped from outside (exit 130) after ``seconds`` of training."""
+
+    run_dir = "trial-000"
+
+    def __init__(self, seconds: float) -> None:
+        self.seconds = seconds
+
+    def poll(self) -> int:
+        return 130
+
+    def wait(self) -> int:
+        return 130
+
+    def history(self) -> list[Evaluation]:
+        return [Evaluation(10, self.seconds, 0.0)]
+
+
+def test_a_trial_stopped_from_outside_before_its_cap_fails_instead_of_scoring_as_capped(tmp_path):
+    script = load_script("experiments/search_settings.py")
+    spec = SearchSpec(
+        name="s", threshold=0.8, seconds_cap=900, development_seeds=[1], trials=1, parallel=1, fixed=[], space={}
+    )
+    trials = script.Trials(spec, "sqlite:///unused.db", tmp_path, poll_seconds=0.0)
+    trial = optuna.create_study().ask()
+    with pytest.raises(RuntimeError, match="stopped from outside after 446 s of training, before the cap"):
+        trials._follow(trial, StoppedRun(446.0))
