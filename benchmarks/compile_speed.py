@@ -95,7 +95,9 @@ def main() -> None:
         "## torch.compile and the SAC update (`python benchmarks/compile_speed.py`)",
         "",
         f"Machine: {describe(torch.device('cpu'))}. AntReach, flat `sac`, 2 critics; eager and compiled agents "
-        f"interleaved in one process, medians of {args.repetitions} × {args.count} updates, sampling included.",
+        f"interleaved in one process, medians of {args.repetitions} × {args.count} updates, sampling included. "
+        "Compiling: the seconds of the compiled agent's first three updates (0 where this process had compiled "
+        "the same graphs before).",
         "",
         "| hidden | batch | precision | eager updates/s | compiled updates/s | compiled / eager | compiling (s) |",
         "|---|---|---|---|---|---|---|",
