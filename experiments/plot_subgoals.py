@@ -23,7 +23,7 @@ from matplotlib import pyplot as plt
 from matplotlib.figure import Figure
 
 from ideas.framework import Framework
-from ideas.runner import inspected_agent
+from ideas.inspection import inspected_agent
 
 matplotlib.use("Agg")
 

@@ -17,7 +17,7 @@ import argparse
 import numpy as np
 
 from ideas.framework import Framework
-from ideas.runner import inspected_agent
+from ideas.inspection import inspected_agent
 
 RESAMPLES = 10
 

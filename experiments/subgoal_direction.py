@@ -23,7 +23,7 @@ import numpy as np
 import torch
 
 from ideas.framework import Framework
-from ideas.runner import inspected_agent
+from ideas.inspection import inspected_agent
 
 GRID = np.linspace(-1.0, 1.0, 9)
 

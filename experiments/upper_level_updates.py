@@ -16,7 +16,7 @@ import torch
 from subgoal_direction import check_measurable, judged  # its sibling script: experiments/ is on sys.path
 
 from ideas.framework import Framework
-from ideas.runner import inspected_agent
+from ideas.inspection import inspected_agent
 
 
 def extra_updates(top: Framework, n: int) -> None:

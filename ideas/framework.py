@@ -30,6 +30,7 @@ from torch import nn
 from ideas import actor_critic, mpi
 from ideas.actor_critic import ActorCriticNetworks
 from ideas.algorithms.declarations import ActorCriticHyperparameters, FrameworkHyperparameters
+from ideas.failures import TrainingDiverged
 from ideas.hierarchy import EpisodeRecord, EpisodeRunner
 from ideas.level import Level
 from ideas.loop import LoopObserver, LoopState
@@ -43,10 +44,6 @@ __all__ = ["ActorCriticHyperparameters", "Batch", "Framework", "FrameworkHyperpa
 # What a plugin class may define among the names the framework's class has: everything else is the framework's.
 PLUGIN_DEFINES = frozenset({"Hyperparameters", "Networks", "Estimators", "train", "act"})
 SPARSE_REWARD_BOUNDS = (-1.0, 0.0)  # every goal env here: -1 while the goal is missed, 0 once it is reached
-
-
-class TrainingDiverged(RuntimeError):
-    """A loss or a parameter became NaN or infinite."""
 
 
 def uses_bf16(precision: str, device: torch.device) -> bool:

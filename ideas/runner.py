@@ -5,7 +5,6 @@ Every exit path closes the MLflow run: FINISHED, FAILED on an exception, KILLED 
 
 from __future__ import annotations
 
-import argparse
 import logging
 import shlex
 import signal
@@ -25,10 +24,9 @@ from ideas.checkpoint import FILENAME, CheckpointWriteError, TrainingCheckpoint,
 from ideas.config import RunSpec, load_spec
 from ideas.envs.registry import make_env
 from ideas.exit_codes import EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERRUPTED, EXIT_WRITE_FAILED
-from ideas.failures import first_line
-from ideas.framework import Framework, TrainingDiverged
+from ideas.failures import TrainingDiverged, first_line
+from ideas.framework import Framework
 from ideas.hierarchy import build_levels
-from ideas.hyperparameters import ConfigError
 from ideas.learning_curve import plot_success
 from ideas.loop import LoopObserver, LoopState
 from ideas.machine import describe
@@ -57,27 +55,6 @@ def trained_agent(run_dir: Path) -> tuple[Framework, TrainingCheckpoint]:
     agent = build_agent(load_spec(state.config))
     agent.load_training_state(state.training)
     return agent, state
-
-
-def inspected_agent(
-    parser: argparse.ArgumentParser, levels: int
-) -> tuple[Framework, TrainingCheckpoint, argparse.Namespace]:
-    """For a script that inspects a trained agent of ``levels`` levels: adds the ``run_dir`` argument to
-    ``parser``, parses the command line and loads the run's agent in its trained state (its torch RNG state
-    restored, so the script's results repeat), on one torch thread. A directory without a readable checkpoint,
-    or a run with another number of levels, is a one-line parser error (exit 2)."""
-    parser.add_argument("run_dir", type=Path, help=f"a run directory of an agent of {levels} levels (checkpoint.pt)")
-    args = parser.parse_args()
-    if not (args.run_dir / FILENAME).is_file():
-        parser.error(f"no {FILENAME} in {args.run_dir}; pass the directory of a run that wrote one")
-    try:
-        agent, state = trained_agent(args.run_dir)
-    except ConfigError as error:
-        parser.error(str(error).removeprefix("resume: "))
-    torch.set_num_threads(1)
-    if len(agent.levels) != levels:
-        parser.error(f"{args.run_dir} holds an agent of {len(agent.levels)} level(s); this needs {levels}")
-    return agent, state, args
 
 
 class RunObserver(LoopObserver):

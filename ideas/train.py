@@ -13,9 +13,10 @@ import sys
 from dataclasses import dataclass, field
 
 from ideas import mpi
-from ideas.cli import Preflight, help_text, mpi_overrides, preflight, run_job, sweep_job_label
+from ideas.cli import Preflight, mpi_overrides, preflight, run_job, sweep_job_label
 from ideas.config import CONFIG_DIR
 from ideas.exit_codes import EXIT_BAD_INPUT
+from ideas.help_text import help_text
 from ideas.hyperparameters import ConfigError
 
 

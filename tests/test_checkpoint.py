@@ -14,7 +14,8 @@ from mlflow.tracking import MlflowClient
 
 from ideas.checkpoint import CheckpointWriteError, TrainingCheckpoint, unchecked
 from ideas.hyperparameters import ConfigError
-from ideas.runner import inspected_agent, interrupted_message, trained_agent
+from ideas.inspection import inspected_agent
+from ideas.runner import interrupted_message, trained_agent
 from tests.conftest import ROOT, TINY, TRAIN, experiment_id, run_train, tracking_uri
 
 RUN = (

@@ -7,7 +7,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from ideas.framework import TrainingDiverged
+from ideas.failures import TrainingDiverged
 
 
 class EnvDiverged(TrainingDiverged, FloatingPointError):

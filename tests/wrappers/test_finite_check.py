@@ -5,7 +5,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from ideas.framework import TrainingDiverged
+from ideas.failures import TrainingDiverged
 from ideas.wrappers.finite_check import EnvDiverged, FiniteCheck
 
 

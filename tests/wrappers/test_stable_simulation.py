@@ -7,7 +7,7 @@ from mlflow.tracking import MlflowClient
 from ideas.envs.ant_reach import AntReachEnv
 from ideas.envs.registry import AntReachParameters, make_env
 from ideas.exit_codes import EXIT_DIVERGED
-from ideas.framework import TrainingDiverged
+from ideas.failures import TrainingDiverged
 from ideas.runner import execute
 from ideas.wrappers.finite_check import EnvDiverged
 from ideas.wrappers.stable_simulation import StableSimulation
