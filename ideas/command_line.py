@@ -136,8 +136,7 @@ def command_line_problem(cmd: CommandLine, config_dir: Path) -> str | None:
         )
     if cmd.multirun and "resume" in values:
         return "resume= continues one run and cannot be part of a sweep; drop -m"
-    groups = sorted(p.name for p in config_dir.iterdir() if p.is_dir() and p.name != "hydra")
-    return next((group_problem(g, values[g], config_dir) for g in groups if g in values), None)
+    return next((group_problem(g, values[g], config_dir) for g in config_groups(config_dir) if g in values), None)
 
 
 def directory_problem(key: str, value: Any) -> str | None:
@@ -157,7 +156,7 @@ def directory_problem(key: str, value: Any) -> str | None:
 
 def group_problem(group: str, value: Any, config_dir: Path) -> str | None:
     """One line if ``group=value`` selects no single option of a config group (``null``, or a list)."""
-    options = ", ".join(sorted(p.stem for p in (config_dir / group).glob("*.yaml")))
+    options = ", ".join(group_options(config_dir, group))
     if value is None:
         return f"{group}=null leaves the run without an {group}; choose one of {options}"
     if isinstance(value, list):
@@ -199,9 +198,12 @@ def composed(cmd: CommandLine, config_dir: Path) -> dict[str, Any]:
         with initialize_config_dir(config_dir=str(config_dir.resolve()), version_base=None):
             config = compose("config", overrides=overrides)
     except MissingConfigException as exc:
+        from ideas.algorithm_configs import BASE
+
         group, _, option = (exc.missing_cfg_file or "").partition("/")
+        available = [o for o in exc.options or [] if o != BASE]  # the base of other plugins' configs, not a plugin
         raise ConfigError(
-            f"unknown {group} '{option}'; available: {', '.join(exc.options or [])} (pass {group}=<one of them>)"
+            f"unknown {group} '{option}'; available: {', '.join(available)} (pass {group}=<one of them>)"
         ) from None
     except HydraException as exc:
         raise ConfigError(composition_message(str(exc).splitlines()[0], overrides, config_dir)) from None
@@ -248,17 +250,13 @@ def option_owners(key: str, overrides: list[str], config_dir: Path) -> list[str]
     from hydra.errors import HydraException
     from omegaconf import OmegaConf
 
-    from ideas.algorithm_configs import GROUP, builtin_options
-
     group, _, rest = key.lstrip("+~").partition(".")
-    options = {p.stem for p in (config_dir / group).glob("*.yaml")}
-    if group == GROUP:
-        options |= set(builtin_options())
+    options = group_options(config_dir, group)
     if not rest or not options:
         return []
     selections = [o for o in overrides if "." not in o.split("=", 1)[0] and not o.startswith(f"{group}=")]
     owners = []
-    for option in sorted(options):
+    for option in options:
         try:
             with initialize_config_dir(config_dir=str(config_dir.resolve()), version_base=None):
                 config = compose("config", overrides=[*selections, f"{group}={option}"])
@@ -269,3 +267,21 @@ def option_owners(key: str, overrides: list[str], config_dir: Path) -> list[str]
         if node is not None and last in node:
             owners.append(option)
     return owners
+
+
+def config_groups(config_dir: Path) -> list[str]:
+    """The config groups a run chooses options of: the config folder's (Hydra's own aside) and ``algorithm``."""
+    from ideas.algorithm_configs import GROUP
+
+    return sorted({p.name for p in config_dir.iterdir() if p.is_dir() and p.name != "hydra"} | {GROUP})
+
+
+def group_options(config_dir: Path, group: str) -> list[str]:
+    """The options a run can choose in config ``group``: its YAML files and, for ``algorithm``, the built-in
+    plugins (generated from their declarations, without a file)."""
+    from ideas.algorithm_configs import BASE, GROUP, builtin_options
+
+    options = {p.stem for p in (config_dir / group).glob("*.yaml")}
+    if group == GROUP:
+        options |= set(builtin_options()) - {BASE}
+    return sorted(options)

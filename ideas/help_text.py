@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ideas.algorithms import registered
+from ideas.command_line import group_options
 
 
 def help_text(argv: list[str], config_dir: Path) -> str:
@@ -30,8 +30,7 @@ def help_text(argv: list[str], config_dir: Path) -> str:
                 lines.append(f"  {key}={yaml_text(value)}  ({allowed}) {declared.metadata['help']}")
         return lines
 
-    groups = {g: sorted(p.stem for p in (config_dir / g).glob("*.yaml")) for g in ("algorithm", "env")}
-    groups["algorithm"] = sorted({*groups["algorithm"], *registered()})  # the built-ins have no YAML file
+    groups = {g: group_options(config_dir, g) for g in ("algorithm", "env")}
     return "\n".join(
         [
             "python -m ideas.train [group=option ...] [key=value ...]   (also: experiment/train.py, ideas-train)",
