@@ -19,6 +19,7 @@ from collections.abc import Callable
 
 import torch
 from result_tables import publish
+from update_speed import framework_update
 
 from ideas.config import spec_from_overrides
 from ideas.framework import Framework
@@ -40,16 +41,6 @@ def filled_agent(hidden: str, batch: int, precision: str) -> Framework:
     return agent
 
 
-def update_of(agent: Framework) -> Callable[[], None]:
-    """One framework update of ``agent`` on a fresh batch, as the loop runs it."""
-
-    def update() -> None:
-        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=agent.bf16):
-            agent.train(agent.sample_batch())
-
-    return update
-
-
 def compiled(agent: Framework) -> float:
     """Compile the agent's networks and Adam steps in place, then run the first updates; their seconds."""
     for module in agent.modules().values():
@@ -58,7 +49,7 @@ def compiled(agent: Framework) -> float:
         optimizer.step = torch.compile(optimizer.step)
     start = time.perf_counter()
     for _ in range(3):
-        update_of(agent)()
+        framework_update(agent)()
     return time.perf_counter() - start
 
 
@@ -74,7 +65,7 @@ def measure(hidden: str, batch: int, precision: str, count: int, repetitions: in
     """Eager and compiled updates/s (medians) and the compilation's seconds."""
     eager, fast = filled_agent(hidden, batch, precision), filled_agent(hidden, batch, precision)
     compile_seconds = compiled(fast)
-    updates = {"eager": update_of(eager), "compiled": update_of(fast)}
+    updates = {"eager": framework_update(eager), "compiled": framework_update(fast)}
     rates: dict[str, list[float]] = {name: [] for name in updates}
     for update in updates.values():
         rate(update, max(5, count // 10))  # warm-up

@@ -45,24 +45,26 @@ def run_plugin(tmp_path: Path, *args: str) -> subprocess.CompletedProcess:
     return subprocess.run(cmd, capture_output=True, text=True, timeout=300, cwd=tmp_path, env=env)
 
 
-def test_documented_plugin_trains_and_logs_its_hyperparameter(tmp_path):
+def finished_run(tmp_path: Path, *args: str):
+    """Write the doc's files, train with ``args`` and return the one MLflow run, checked FINISHED."""
     write_doc_files(tmp_path)
-    result = run_plugin(tmp_path, "algorithm=optimistic_sac", "algorithm.bonus=0.2", *TINY)
+    result = run_plugin(tmp_path, *args)
     assert result.returncode == 0, result.stderr
     (run,) = MlflowClient(tracking_uri(tmp_path)).search_runs(experiment_ids=[experiment_id(tmp_path)])
     assert run.info.status == "FINISHED"
+    return run
+
+
+def test_documented_plugin_trains_and_logs_its_hyperparameter(tmp_path):
+    run = finished_run(tmp_path, "algorithm=optimistic_sac", "algorithm.bonus=0.2", *TINY)
     assert run.data.params["algorithm.bonus"] == "0.2"
     assert run.data.params["algorithm.name"] == "optimistic_sac"
     assert run.data.metrics["train/bonus"] == pytest.approx(0.2, rel=1e-6)
 
 
 def test_documented_plugin_trains_every_level_of_a_two_level_agent_unchanged(tmp_path):
-    write_doc_files(tmp_path)
     levels = ("hierarchy.levels=2", "hierarchy.time_scales=[5]", "+hierarchy.algorithm.level1.bonus=0.0")
-    result = run_plugin(tmp_path, "algorithm=optimistic_sac", "algorithm.bonus=0.2", *TINY, *levels)
-    assert result.returncode == 0, result.stderr
-    (run,) = MlflowClient(tracking_uri(tmp_path)).search_runs(experiment_ids=[experiment_id(tmp_path)])
-    assert run.info.status == "FINISHED"
+    run = finished_run(tmp_path, "algorithm=optimistic_sac", "algorithm.bonus=0.2", *TINY, *levels)
     assert run.data.metrics["level0/bonus"] == pytest.approx(0.2, rel=1e-6)
     assert run.data.metrics["level1/bonus"] == 0.0
     assert run.data.params["hierarchy.levels"] == "2"
@@ -79,11 +81,7 @@ def test_documented_plugin_validates_its_hyperparameter(tmp_path):
 
 
 def test_documented_ddpg_plugin_trains_with_its_own_networks_and_noise(tmp_path):
-    write_doc_files(tmp_path)
-    result = run_plugin(tmp_path, "algorithm=ddpg", "algorithm.action_noise=0.3", *TINY)
-    assert result.returncode == 0, result.stderr
-    (run,) = MlflowClient(tracking_uri(tmp_path)).search_runs(experiment_ids=[experiment_id(tmp_path)])
-    assert run.info.status == "FINISHED"
+    run = finished_run(tmp_path, "algorithm=ddpg", "algorithm.action_noise=0.3", *TINY)
     assert run.data.params["algorithm.action_noise"] == "0.3"
     assert run.data.params["algorithm.n_critics"] == "1"
     assert {"train/critic_loss", "train/actor_loss", "test/success_rate"} <= run.data.metrics.keys()
