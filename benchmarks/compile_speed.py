@@ -24,7 +24,7 @@ from update_speed import framework_update
 from ideas.config import spec_from_overrides
 from ideas.framework import Framework
 from ideas.machine import describe
-from ideas.runner import build_agent
+from ideas.runner import trainer_for
 
 SIZES = (("[64,64,64]", 256), ("[128,128,128]", 256), ("[256,256,256]", 512))
 PHYSICS = ("env=AntReach", "env.integrator=Euler", "env.timestep=0.005", "env.frame_skip=80")
@@ -35,10 +35,10 @@ def filled_agent(hidden: str, batch: int, precision: str) -> Framework:
     spec = spec_from_overrides(
         [*PHYSICS, f"algorithm.hidden={hidden}", f"algorithm.batch_size={batch}", f"precision={precision}"]
     )
-    agent = build_agent(spec)
+    trainer = trainer_for(spec)
     for _ in range(2):
-        agent.remember(agent.collect_episode())
-    return agent
+        trainer.agent.remember(trainer.collect_episode())
+    return trainer.agent.levels[0]
 
 
 def compiled(agent: Framework) -> float:

@@ -24,32 +24,32 @@ import torch
 from result_tables import publish
 
 from ideas.config import spec_from_overrides
-from ideas.framework import Framework
-from ideas.runner import build_agent
+from ideas.runner import trainer_for
+from ideas.trainer import Trainer
 
 WARM_EPISODES = 4
 
 
-def agent_for(env: str, overrides: list[str]) -> Framework:
-    """An agent on ``env`` whose replay already holds a few exploring episodes."""
-    agent = build_agent(spec_from_overrides([f"env={env}", "precision=fp32", *overrides]))
+def agent_for(env: str, overrides: list[str]) -> Trainer:
+    """The trainer of an agent on ``env`` whose replay already holds a few exploring episodes."""
+    trainer = trainer_for(spec_from_overrides([f"env={env}", "precision=fp32", *overrides]))
     for _ in range(WARM_EPISODES):
-        agent.remember(agent.collect_episode())
-    return agent
+        trainer.agent.remember(trainer.collect_episode())
+    return trainer
 
 
-def steps_per_second(agent: Framework, episodes: int) -> float:
+def steps_per_second(trainer: Trainer, episodes: int) -> float:
     """Env steps per second of ``episodes`` training episodes, updates included."""
     start = time.perf_counter()
     for _ in range(episodes):
-        agent._learn_from(agent.collect_episode())
-    return episodes * agent.envs.episode_steps / (time.perf_counter() - start)
+        trainer.agent.learn_from(trainer.collect_episode(), trainer.loop)
+    return episodes * trainer.envs.episode_steps / (time.perf_counter() - start)
 
 
-def two_level_name(agent: Framework, time_scale: int) -> str:
+def two_level_name(trainer: Trainer, time_scale: int) -> str:
     """A table row's name: the time scale, both levels' update rates and the upper level's hindsight windows."""
-    bottom, top = (level.hp.updates_per_step for level in agent.levels)
-    windows = agent.episodes.settings.hindsight_windows
+    bottom, top = (level.hp.updates_per_step for level in trainer.agent.levels)
+    windows = trainer.agent.episodes.settings.hindsight_windows
     return (
         f"two levels (time_scales=[{time_scale}]): {bottom} updates per env step, {top} per subgoal, "
         f"{windows} hindsight windows"
@@ -73,7 +73,7 @@ def main() -> None:
     flat = agent_for(args.env, [])
     levels = ["hierarchy.levels=2", f"hierarchy.time_scales=[{args.time_scale}]"]
     no_windows = "hierarchy.hindsight_windows=0"
-    bottom_rate = f"++hierarchy.algorithm.level1.updates_per_step={flat.hp.updates_per_step}"
+    bottom_rate = f"++hierarchy.algorithm.level1.updates_per_step={flat.agent.levels[0].hp.updates_per_step}"
     agents = {"flat (hierarchy.levels=1)": flat}
     for overrides in ([*levels, no_windows, bottom_rate], [*levels, no_windows], levels):
         agent = agent_for(args.env, overrides)

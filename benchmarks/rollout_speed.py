@@ -20,36 +20,36 @@ import torch
 from result_tables import publish
 
 from ideas.config import spec_from_overrides
-from ideas.framework import Framework
-from ideas.runner import build_agent
+from ideas.runner import trainer_for
+from ideas.trainer import Trainer
 
 
-def with_grad_mode(agent: Framework, mode: type) -> Callable[[], None]:
+def with_grad_mode(trainer: Trainer, mode: type) -> Callable[[], None]:
     """One exploration episode whose policy calls run under ``mode`` (the framework's ``rollout_grad_mode``)."""
 
     def episode() -> None:
-        agent.rollout_grad_mode = mode
-        agent.collect_episode()
+        trainer.agent.levels[0].rollout_grad_mode = mode
+        trainer.collect_episode()
 
     return episode
 
 
-def random_episode(agent: Framework) -> Callable[[], None]:
-    env, rng = agent.envs.train, np.random.default_rng(0)
+def random_episode(trainer: Trainer) -> Callable[[], None]:
+    env, rng = trainer.envs.train, np.random.default_rng(0)
 
     def episode() -> None:
         env.reset()
-        for _ in range(agent.envs.episode_steps):
-            env.step(rng.uniform(-1.0, 1.0, agent.act_dim))
+        for _ in range(trainer.envs.episode_steps):
+            env.step(rng.uniform(-1.0, 1.0, env.action_space.shape))
 
     return episode
 
 
-def steps_per_second(agent: Framework, episode: Callable[[], None], episodes: int) -> float:
+def steps_per_second(trainer: Trainer, episode: Callable[[], None], episodes: int) -> float:
     start = time.perf_counter()
     for _ in range(episodes):
         episode()
-    return episodes * agent.envs.episode_steps / (time.perf_counter() - start)
+    return episodes * trainer.envs.episode_steps / (time.perf_counter() - start)
 
 
 def main() -> None:
@@ -59,21 +59,21 @@ def main() -> None:
     parser.add_argument("--repetitions", type=int, default=5)
     args = parser.parse_args()
     torch.set_num_threads(1)
-    agent = build_agent(spec_from_overrides([f"env={args.env}", "algorithm.random_eps=0.0"]))
+    trainer = trainer_for(spec_from_overrides([f"env={args.env}", "algorithm.random_eps=0.0"]))
     variants = {
-        "policy under torch.no_grad": with_grad_mode(agent, torch.no_grad),
-        "policy under torch.inference_mode (the framework's)": with_grad_mode(agent, torch.inference_mode),
-        "random actions, no policy (ceiling)": random_episode(agent),
+        "policy under torch.no_grad": with_grad_mode(trainer, torch.no_grad),
+        "policy under torch.inference_mode (the framework's)": with_grad_mode(trainer, torch.inference_mode),
+        "random actions, no policy (ceiling)": random_episode(trainer),
     }
     rates: dict[str, list[float]] = {name: [] for name in variants}
     for _ in range(args.repetitions):
         for name, episode in variants.items():
-            rates[name].append(steps_per_second(agent, episode, args.episodes))
+            rates[name].append(steps_per_second(trainer, episode, args.episodes))
     lines = [
         f"## Rollout speed on {args.env} (`python benchmarks/rollout_speed.py`)",
         "",
-        f"Exploration episodes of the {agent.hp.hidden} policy, one thread, medians of {args.repetitions} × "
-        f"{args.episodes} episodes, no updates.",
+        f"Exploration episodes of the {trainer.agent.levels[0].hp.hidden} policy, one thread, medians of "
+        f"{args.repetitions} × {args.episodes} episodes, no updates.",
         "",
         "| variant | env steps/s |",
         "|---|---|",

@@ -29,7 +29,7 @@ from written_sections import written_sections
 from ideas.config import spec_from_overrides
 from ideas.envs.registry import entry, make_env
 from ideas.framework import Framework
-from ideas.runner import build_agent
+from ideas.runner import trainer_for
 
 ROOT = Path(__file__).resolve().parent.parent
 HIDDEN = "[256,256,256]"
@@ -57,10 +57,10 @@ def fn_block(fn: Callable[[], None], count: int) -> None:
 # ---------------------------------------------------------------- row 1 and 5: updates per second
 def ideas_agent(algorithm: str, n_critics: int, seed: int = 0) -> Framework:
     spec = spec_from_overrides([f"algorithm={algorithm}", f"algorithm.n_critics={n_critics}", f"seed={seed}"])
-    agent = build_agent(spec)
+    trainer = trainer_for(spec)
     for _ in range(20):
-        agent.remember(agent.collect_episode())
-    return agent
+        trainer.agent.remember(trainer.collect_episode())
+    return trainer.agent.levels[0]
 
 
 def ideas_update_rate(algorithm: str, n_critics: int, count: int, repetitions: int) -> float:
@@ -109,16 +109,16 @@ def sb3_update_rate(n_critics: int, count: int, repetitions: int) -> float:
 # ---------------------------------------------------------------- row 2: time to 0.9 success
 def ideas_time_to_threshold(seed: int, max_steps: int, overrides: tuple[str, ...] = ()) -> tuple[float, int]:
     """Training seconds (evaluation excluded) and env steps until the test success rate reaches 0.9."""
-    agent = build_agent(spec_from_overrides([f"seed={seed}", f"eval_episodes={EVAL_EPISODES}", *overrides]))
+    trainer = trainer_for(spec_from_overrides([f"seed={seed}", f"eval_episodes={EVAL_EPISODES}", *overrides]))
     trained = 0.0
-    while agent.loop.env_steps < max_steps:
+    while trainer.loop.env_steps < max_steps:
         start = time.perf_counter()
-        for _ in range(CHECK_EVERY // agent.envs.episode_steps):
-            agent._learn_from(agent.collect_episode())
+        for _ in range(CHECK_EVERY // trainer.envs.episode_steps):
+            trainer.agent.learn_from(trainer.collect_episode(), trainer.loop)
         trained += time.perf_counter() - start
-        if agent.evaluate()["test/success_rate"] >= THRESHOLD:
-            return trained, agent.loop.env_steps
-    return float("inf"), agent.loop.env_steps
+        if trainer.evaluate()["test/success_rate"] >= THRESHOLD:
+            return trained, trainer.loop.env_steps
+    return float("inf"), trainer.loop.env_steps
 
 
 def sb3_time_to_threshold(seed: int, max_steps: int, model: Any = None) -> tuple[float, int]:
@@ -205,8 +205,7 @@ def env_rates(name: str, steps: int) -> tuple[float, float]:
 
 def buffer_bytes_per_transition(name: str) -> float:
     spec = spec_from_overrides([f"env={name}", "algorithm.buffer_size=100000"])
-    agent = build_agent(spec)
-    buffer = agent.replay.buffer
+    buffer = trainer_for(spec).agent.levels[0].replay.buffer
     return buffer.nbytes / (buffer.max_episodes * buffer.horizon)
 
 

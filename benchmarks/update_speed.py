@@ -32,19 +32,20 @@ from torch import nn
 from ideas.checkpoint import FILENAME, TrainingCheckpoint
 from ideas.config import load_spec
 from ideas.framework import Framework
-from ideas.runner import build_agent
+from ideas.runner import trainer_for
 
 
-def trained_agent(checkpoint: Path) -> Framework:
+def trained_level(checkpoint: Path) -> Framework:
+    """The flat agent's one level, in the checkpoint's trained state."""
     state = TrainingCheckpoint.load(checkpoint)
-    agent = build_agent(load_spec(state.config))
-    agent.load_training_state(state.training)
-    return agent
+    trainer = trainer_for(load_spec(state.config))
+    trainer.load_training_state(state.training)
+    return trainer.agent.levels[0]
 
 
 def fresh_agent(like: Framework, checkpoint: Path) -> Framework:
     state = TrainingCheckpoint.load(checkpoint)
-    agent = build_agent(load_spec(state.config))
+    agent = trainer_for(load_spec(state.config)).agent.levels[0]
     agent.replay.buffer.load_state_dict(state.training["levels"][0]["replay"]["buffer"])
     agent.replay.obs_norm, agent.replay.goal_norm = like.replay.obs_norm, like.replay.goal_norm
     return agent
@@ -148,14 +149,14 @@ def main() -> None:
     args = parser.parse_args()
     checkpoint = args.run / FILENAME if args.run.is_dir() else args.run
     torch.set_num_threads(1)
-    trained = trained_agent(checkpoint)
+    trained = trained_level(checkpoint)
     fresh = fresh_agent(trained, checkpoint)
     variants: dict[str, tuple[Callable[[], None], bool]] = {
-        "trained state, subnormals kept": (framework_update(trained_agent(checkpoint)), False),
+        "trained state, subnormals kept": (framework_update(trained_level(checkpoint)), False),
         "trained state, subnormals flushed (framework default)": (framework_update(trained), True),
         "fresh weights, same buffer, flushed": (framework_update(fresh), True),
-        "trained, flushed, fused Adam": (framework_update(with_fused_adam(trained_agent(checkpoint))), True),
-        "trained, flushed, foreach Polyak": (framework_update(with_foreach_polyak(trained_agent(checkpoint))), True),
+        "trained, flushed, fused Adam": (framework_update(with_fused_adam(trained_level(checkpoint))), True),
+        "trained, flushed, foreach Polyak": (framework_update(with_foreach_polyak(trained_level(checkpoint))), True),
         "bare PyTorch, same shapes, flushed (no sampling)": (bare_update(trained), True),
     }
     rates: dict[str, list[float]] = {name: [] for name in variants}

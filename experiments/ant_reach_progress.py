@@ -15,21 +15,21 @@ from pathlib import Path
 import numpy as np
 
 from ideas.envs.ant_reach import torso_up
-from ideas.framework import Framework
-from ideas.runner import trained_agent
+from ideas.runner import trained_run
+from ideas.trainer import Trainer
 
 FIRST_SEED = 500_000
 
 
-def episode_outcome(agent: Framework, seed: int) -> dict[str, float]:
+def episode_outcome(trainer: Trainer, seed: int) -> dict[str, float]:
     """Distances to the goal (m) and the outcome of one deterministic test episode."""
-    env = agent.envs.test
+    env = trainer.envs.test
     obs, _ = env.reset(seed=seed)
     goal = obs["desired_goal"]
     start = float(np.linalg.norm(obs["achieved_goal"][:2] - goal[:2]))
     closest = start
-    policy = agent.test_policy()
-    for _ in range(agent.envs.episode_steps):
+    policy = trainer.test_policy()
+    for _ in range(trainer.envs.episode_steps):
         obs, _, _, _, info = env.step(policy(obs))
         closest = min(closest, float(np.linalg.norm(obs["achieved_goal"][:2] - goal[:2])))
     threshold = env.unwrapped.distance_threshold
@@ -48,10 +48,10 @@ def main() -> None:
     parser.add_argument("run_dir", type=Path)
     parser.add_argument("--episodes", type=int, default=20)
     args = parser.parse_args()
-    agent, state = trained_agent(args.run_dir)
-    if not hasattr(agent.envs.test.unwrapped, "min_start_distance"):
+    trainer, state = trained_run(args.run_dir)
+    if not hasattr(trainer.envs.test.unwrapped, "min_start_distance"):
         raise SystemExit("error: this breakdown is for AntReach runs")
-    rows = [episode_outcome(agent, FIRST_SEED + i) for i in range(args.episodes)]
+    rows = [episode_outcome(trainer, FIRST_SEED + i) for i in range(args.episodes)]
     col = {key: np.array([row[key] for row in rows]) for key in rows[0]}
     print(f"{args.episodes} test episodes after {state.training['loop']['env_steps']:,} env steps")
     print(f"  success (within the threshold at the last step)   {col['success'].mean():.2f}")

@@ -19,7 +19,7 @@ from torch.nn.functional import cosine_similarity
 
 from ideas.algorithms.sac import SAC
 from ideas.framework import Batch
-from ideas.runner import trained_agent
+from ideas.runner import trained_run
 
 
 def flat_grad(params: list[torch.nn.Parameter]) -> torch.Tensor:
@@ -72,7 +72,8 @@ def main() -> None:
     parser.add_argument("--pairs", type=int, default=8, help="batch pairs to compare")
     args = parser.parse_args()
     torch.set_num_threads(1)
-    agent, state = trained_agent(args.run_dir)
+    trainer, state = trained_run(args.run_dir)
+    agent = trainer.agent.levels[0]
     print(f"{args.run_dir} after {state.training['loop']['env_steps']:,} env steps, {args.pairs} batch pairs")
     print("  gradient   cos(bf16, fp32) same batch   cos(fp32, fp32) next batch")
     for name, gradient in (("critic", critic_gradient), ("actor", actor_gradient)):

@@ -14,21 +14,21 @@ from pathlib import Path
 
 import numpy as np
 
-from ideas.framework import Framework
-from ideas.runner import trained_agent
+from ideas.runner import trained_run
+from ideas.trainer import Trainer
 
 FIRST_SEED = 500_000
 
 
-def episode_outcome(agent: Framework, seed: int) -> dict[str, np.ndarray]:
+def episode_outcome(trainer: Trainer, seed: int) -> dict[str, np.ndarray]:
     """Final distances and movement of one deterministic test episode: scalars, or (n_blocks,) per block."""
-    env = agent.envs.test
+    env = trainer.envs.test
     n = env.unwrapped.n_blocks
     obs, _ = env.reset(seed=seed)
     goal, start = obs["desired_goal"], obs["achieved_goal"].copy()
     closest = np.full(n, np.inf)
-    policy = agent.test_policy()
-    for _ in range(agent.envs.episode_steps):
+    policy = trainer.test_policy()
+    for _ in range(trainer.envs.episode_steps):
         obs, _, _, _, info = env.step(policy(obs))
         # The gripper's position opens the observation; the blocks' close the achieved goal.
         blocks = obs["achieved_goal"][-3 * n :].reshape(n, 3)
@@ -50,10 +50,10 @@ def main() -> None:
     parser.add_argument("run_dir", type=Path)
     parser.add_argument("--episodes", type=int, default=50)
     args = parser.parse_args()
-    agent, state = trained_agent(args.run_dir)
-    rows = [episode_outcome(agent, FIRST_SEED + i) for i in range(args.episodes)]
+    trainer, state = trained_run(args.run_dir)
+    rows = [episode_outcome(trainer, FIRST_SEED + i) for i in range(args.episodes)]
     col = {key: np.stack([row[key] for row in rows]) for key in rows[0]}
-    threshold = agent.envs.test.unwrapped.distance_threshold
+    threshold = trainer.envs.test.unwrapped.distance_threshold
     blocks_ok, gripper_ok = col["block_distance"] < threshold, col["gripper_distance"] < threshold
     print(f"{args.episodes} test episodes after {state.training['loop']['env_steps']:,} env steps")
     print(f"  success                         {col['success'].mean():.2f}")

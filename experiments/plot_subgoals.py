@@ -22,8 +22,8 @@ import numpy as np
 from matplotlib import pyplot as plt
 from matplotlib.figure import Figure
 
-from ideas.framework import Framework
-from ideas.inspection import inspected_agent
+from ideas.inspection import inspected_run
+from ideas.trainer import Trainer
 
 matplotlib.use("Agg")
 
@@ -67,13 +67,13 @@ def top_view(goal: np.ndarray) -> np.ndarray:
     return np.asarray(goal, np.float64)[:2]
 
 
-def play(agent: Framework, seed: int) -> Trace:
+def play(trainer: Trainer, seed: int) -> Trace:
     """One deterministic test episode with the subgoals of the level above the bottom recorded."""
-    env = agent.episodes.envs.test
-    policy = agent.test_policy()
+    env = trainer.envs.test
+    policy = trainer.test_policy()
     obs, _ = env.reset(seed=seed)
     trace = Trace(path=[top_view(obs["achieved_goal"])], goal=top_view(obs["desired_goal"]))
-    horizon = agent.levels[1].space.steps_per_action
+    horizon = trainer.agent.levels[1].space.steps_per_action
     info: dict = {}
     for step in range(env.spec.max_episode_steps):
         action = policy(obs)
@@ -124,13 +124,13 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=3)
     parser.add_argument("--out", type=Path, default=Path("subgoals.png"))
-    agent, state, args = inspected_agent(parser, levels=2)
-    traces = [play(agent, 5000 + i) for i in range(args.episodes)]
+    trainer, state, args = inspected_run(parser, levels=2)
+    traces = [play(trainer, 5000 + i) for i in range(args.episodes)]
     config = state.config
     title = (f"{config['env']['name']}, {config['algorithm']['name']}, two levels "
-             f"(H {agent.levels[1].space.steps_per_action}), seed {config['seed']}, "
-             f"after {agent.loop.env_steps:,} env steps")
-    env = agent.episodes.envs.test
+             f"(H {trainer.agent.levels[1].space.steps_per_action}), seed {config['seed']}, "
+             f"after {trainer.loop.env_steps:,} env steps")
+    env = trainer.envs.test
     print(draw(traces, env.unwrapped.distance_threshold, title, args.out, walls(env)))
 
 

@@ -17,7 +17,8 @@ import argparse
 import numpy as np
 
 from ideas.framework import Framework
-from ideas.inspection import inspected_agent
+from ideas.inspection import inspected_run
+from ideas.trainer import Trainer
 
 RESAMPLES = 10
 
@@ -34,10 +35,10 @@ def proposal(top: Framework, obs: dict[str, np.ndarray], resample: bool) -> tupl
     return subgoal, stalled
 
 
-def episode(agent: Framework, seed: int, resample: bool) -> tuple[float, int]:
+def episode(trainer: Trainer, seed: int, resample: bool) -> tuple[float, int]:
     """(success at the final step, subgoals already reached when proposed) of one test episode."""
-    bottom, top = agent.levels
-    env = agent.episodes.envs.test
+    bottom, top = trainer.agent.levels
+    env = trainer.envs.test
     obs, _ = env.reset(seed=seed)
     stalls, info = 0, {}
     for step in range(env.spec.max_episode_steps):
@@ -53,9 +54,9 @@ def main() -> None:
     """Print one line per variant (module docstring)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=20)
-    agent, _, args = inspected_agent(parser, levels=2)
+    trainer, _, args = inspected_run(parser, levels=2)
     for resample in (False, True):
-        results = [episode(agent, 5000 + i, resample) for i in range(args.episodes)]
+        results = [episode(trainer, 5000 + i, resample) for i in range(args.episodes)]
         success = np.mean([won for won, _ in results])
         stalled = sum(stalls >= 3 for _, stalls in results)
         name = "resampling reached subgoals" if resample else "deterministic (the test policy)"

@@ -23,7 +23,8 @@ import numpy as np
 import torch
 
 from ideas.framework import Framework
-from ideas.inspection import inspected_agent
+from ideas.inspection import inspected_run
+from ideas.trainer import Trainer
 
 GRID = np.linspace(-1.0, 1.0, 9)
 
@@ -57,24 +58,24 @@ def judge(top: Framework, obs: dict[str, np.ndarray]) -> tuple[float, float, flo
             float(values.max() - values.min()))
 
 
-def episode(agent: Framework, seed: int) -> list[tuple[float, float, float, float]]:
+def episode(trainer: Trainer, seed: int) -> list[tuple[float, float, float, float]]:
     """``judge`` at every subgoal proposal of one test episode of the test policy."""
-    env = agent.episodes.envs.test
-    policy = agent.test_policy()
-    horizon = agent.levels[1].space.steps_per_action
+    env = trainer.envs.test
+    policy = trainer.test_policy()
+    horizon = trainer.agent.levels[1].space.steps_per_action
     obs, _ = env.reset(seed=seed)
     judged = []
     for step in range(env.spec.max_episode_steps):
         if step % horizon == 0:  # the upper level proposes at this step
-            judged.append(judge(agent.levels[1], obs))
+            judged.append(judge(trainer.agent.levels[1], obs))
         obs, *_ = env.step(policy(obs))
     return judged
 
 
-def judged(agent: Framework, episodes: int) -> np.ndarray:
+def judged(trainer: Trainer, episodes: int) -> np.ndarray:
     """(proposals, 4): ``judge`` at every subgoal proposal of ``episodes`` test episodes (test env seeds 5000,
     5001, …)."""
-    return np.array([row for i in range(episodes) for row in episode(agent, 5000 + i)])
+    return np.array([row for i in range(episodes) for row in episode(trainer, 5000 + i)])
 
 
 def check_measurable(parser: argparse.ArgumentParser, top: Framework) -> None:
@@ -89,11 +90,11 @@ def main() -> None:
     """Print the averages (module docstring)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=10)
-    agent, _, args = inspected_agent(parser, levels=2)
-    check_measurable(parser, agent.levels[1])
-    rows = judged(agent, args.episodes)
+    trainer, _, args = inspected_run(parser, levels=2)
+    check_measurable(parser, trainer.agent.levels[1])
+    rows = judged(trainer, args.episodes)
     policy, critic, value, spread = rows.mean(0)
-    print(f"{len(rows)} proposals after {agent.loop.env_steps:,} env steps: cos(policy, goal) {policy:.2f}, "
+    print(f"{len(rows)} proposals after {trainer.loop.env_steps:,} env steps: cos(policy, goal) {policy:.2f}, "
           f"cos(critic argmax, goal) {critic:.2f}, critic's value of the proposal {value:.1f}, "
           f"value spread over the grid {spread:.1f}")
 

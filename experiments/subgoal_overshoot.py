@@ -18,7 +18,7 @@ import numpy as np
 import torch
 
 from ideas.her import Episode
-from ideas.runner import trained_agent
+from ideas.runner import trained_run
 
 
 def reach_factors(episodes: list[Episode], offset: np.ndarray) -> np.ndarray:
@@ -33,11 +33,12 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=4)
     args = parser.parse_args()
     torch.set_num_threads(1)
-    agent, _ = trained_agent(args.run_dir)
-    offset = agent.space.subgoal_offset
-    if agent.space.index == 0 or offset is None:
+    trainer, _ = trained_run(args.run_dir)
+    top = trainer.agent.levels[-1]
+    offset = top.space.subgoal_offset
+    if top.space.index == 0 or offset is None:
         raise SystemExit(f"error: {args.run_dir} is not a hierarchy with hierarchy.subgoal_offset set")
-    records = [agent.collect_episode() for _ in range(args.episodes)]
+    records = [trainer.collect_episode() for _ in range(args.episodes)]
     for name, episodes in (("attempts", [e for r in records for e in r.attempts[-1]]),
                            ("windows", [e for r in records for e in r.windows[-1]])):
         if not episodes:

@@ -18,7 +18,7 @@ import numpy as np
 import torch
 
 from ideas.framework import Framework
-from ideas.runner import trained_agent
+from ideas.runner import trained_run
 
 
 def attempt(bottom: Framework, env, seed: int, distance: float, rng: np.random.Generator) -> list[float]:
@@ -42,10 +42,10 @@ def main() -> None:
     parser.add_argument("--trials", type=int, default=20)
     args = parser.parse_args()
     torch.set_num_threads(1)
-    agent, _ = trained_agent(args.run_dir)
-    if len(agent.levels) < 2:
+    trainer, _ = trained_run(args.run_dir)
+    if len(trainer.agent.levels) < 2:
         parser.error(f"{args.run_dir} holds a flat agent; this measures the lower level of a hierarchy")
-    bottom, env = agent.levels[0], agent.episodes.envs.test
+    bottom, env = trainer.agent.levels[0], trainer.envs.test
     threshold = float(env.unwrapped.distance_threshold)
     rng = np.random.default_rng(0)
     print(f"{args.run_dir}: lower level, {bottom.space.horizon} actions per subgoal, threshold {threshold} m")

@@ -16,7 +16,7 @@ import torch
 from subgoal_direction import check_measurable, judged  # its sibling script: experiments/ is on sys.path
 
 from ideas.framework import Framework
-from ideas.inspection import inspected_agent
+from ideas.inspection import inspected_run
 
 
 def extra_updates(top: Framework, n: int) -> None:
@@ -31,8 +31,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--updates", type=int, nargs="+", default=[5000, 10000, 15000], help="cumulative")
     parser.add_argument("--episodes", type=int, default=10)
-    agent, _, args = inspected_agent(parser, levels=2)
-    top = agent.levels[1]
+    trainer, _, args = inspected_run(parser, levels=2)
+    top = trainer.agent.levels[1]
     check_measurable(parser, top)
     totals = [0, *args.updates]
     if any(later <= earlier for earlier, later in itertools.pairwise(totals)):
@@ -43,7 +43,7 @@ def main() -> None:
     for total in totals:
         extra_updates(top, total - done)
         done = total
-        policy, critic, value, spread = judged(agent, args.episodes).mean(0)
+        policy, critic, value, spread = judged(trainer, args.episodes).mean(0)
         print(f"{total:6d} extra updates: cos(policy, goal) {policy:.2f}, cos(critic argmax, goal) {critic:.2f}, "
               f"critic's value of the proposal {value:.1f}, value spread over the grid {spread:.1f}", flush=True)
 

@@ -24,6 +24,7 @@ from ideas.hyperparameters import ConfigError
 
 if TYPE_CHECKING:
     from ideas.framework import Framework
+    from ideas.trainer import Trainer
 
 POLICY, CONFIG, CHECKPOINT = "policy.pt", "config.yaml", "checkpoint.pt"
 Observation = dict[str, np.ndarray]
@@ -37,22 +38,22 @@ class DeployedAgent:
         source: what it was loaded from.
     """
 
-    def __init__(self, config: dict[str, Any], load: Callable[[Framework], None], source: str) -> None:
+    def __init__(self, config: dict[str, Any], load: Callable[[Trainer], None], source: str) -> None:
         """Build the run's agent from its resolved ``config`` and ``load`` its trained state into it."""
         from ideas.config import load_spec
-        from ideas.runner import build_agent
+        from ideas.runner import trainer_for
 
         self.config = config
         self.source = source
         self._spec = load_spec(config)
-        self._agent = build_agent(self._spec)
-        load(self._agent)
+        self._trainer = trainer_for(self._spec)
+        load(self._trainer)
         self.reset()
 
     @property
     def levels(self) -> int:
         """The agent's number of levels (1: flat)."""
-        return len(self._agent.levels)
+        return len(self._trainer.agent.levels)
 
     @property
     def subgoals(self) -> list[np.ndarray]:
@@ -74,7 +75,7 @@ class DeployedAgent:
     def policy(self, deterministic: bool = True) -> Callable[[Observation], np.ndarray]:
         """A per-step policy for one new episode (observation -> env action), whose ``subgoals`` attribute holds
         the current subgoals (``ideas.rendering.record_episode`` draws them)."""
-        return self._agent.episodes.policy(deterministic)
+        return self._trainer.agent.policy(deterministic)
 
     def make_env(self, render_mode: str | None = None) -> gym.Env:
         """A new env of the one the run trained on, with its parameters and time limit."""
@@ -101,16 +102,17 @@ class DeployedAgent:
     @property
     def test_seed(self) -> int:
         """The reset seed of the run's first test episode (rank 0's)."""
-        return self._agent.test_seed
+        return self._trainer.test_seed
 
 
-def load_policy(levels_state: list[dict[str, Any]], source: str) -> Callable[[Framework], None]:
-    """What loads a ``policy.pt``'s levels (bottom-up) into an agent of as many levels."""
+def load_policy(levels_state: list[dict[str, Any]], source: str) -> Callable[[Trainer], None]:
+    """What loads a ``policy.pt``'s levels (bottom-up) into the agent of a trainer, of as many levels."""
 
-    def load(agent: Framework) -> None:
-        if len(levels_state) != len(agent.levels):
-            raise ConfigError(f"{source}: the policy has {len(levels_state)} level(s), its config {len(agent.levels)}")
-        for level, state in zip(agent.levels, levels_state, strict=True):
+    def load(trainer: Trainer) -> None:
+        levels = trainer.agent.levels
+        if len(levels_state) != len(levels):
+            raise ConfigError(f"{source}: the policy has {len(levels_state)} level(s), its config {len(levels)}")
+        for level, state in zip(levels, levels_state, strict=True):
             load_level_policy(level, state)
 
     return load
@@ -156,8 +158,8 @@ def _from_directory(directory: Path) -> DeployedAgent:
 
         state = TrainingCheckpoint.load(directory / CHECKPOINT)
 
-        def load(agent: Framework) -> None:
-            agent.load_training_state(state.training, worker_state=False)
+        def load(trainer: Trainer) -> None:
+            trainer.load_training_state(state.training, worker_state=False)
 
         return DeployedAgent(state.config, load, f"{directory} (its checkpoint of epoch {state.epoch})")
     raise ConfigError(f"{directory} holds neither {POLICY} nor {CHECKPOINT}; pass the directory of a run that trained")

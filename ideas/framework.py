@@ -1,4 +1,4 @@
-"""The framework base class: one level of an agent, and, at the top level, the agent's environment loop.
+"""The framework base class: one level of an agent, and the services the framework offers its plugin.
 
 An algorithm plugin subclasses :class:`Framework` and defines only what makes it that algorithm: its
 ``Hyperparameters`` (a dataclass extending :class:`ActorCriticHyperparameters`, which also says how its values
@@ -6,20 +6,17 @@ widen the reward's range), the ``Networks`` it needs (:class:`~ideas.actor_criti
 ``Estimators`` of its own (running state with ``state_dict``), and :meth:`Framework.train`, one update; a
 plugin of another family may also define :meth:`Framework.act`. The framework builds the declared networks and
 optimisers, holds, checkpoints and synchronises them, and a plugin that redefines anything else it owns is
-refused when its class is defined. The same plugin class learns every level of an agent (``hierarchy.levels``):
-each instance is one level, with its own HER replay and normalisers; the top level owns the envs and runs the
-loop. Everything else happens in the parts the framework composes, so a plugin never touches it:
-``ideas/replay.py`` (HER buffer, normalisers, subgoal penalties), ``ideas/hierarchy.py`` (episodes through the
-levels), ``ideas/rollouts.py`` (the envs), ``ideas/training_state.py`` (checkpoint state) and MPI (gradients
-averaged in :meth:`Framework.optimize`, values reduced by :meth:`Framework.min_over_workers` and
-:meth:`Framework.max_over_workers`).
+refused when its class is defined. Each instance is one level (``hierarchy.levels``), with its own HER replay
+and normalisers. It is never the agent: the agent (``ideas/agent.py``) holds one instance per level, runs
+episodes through them (``ideas/hierarchy.py``), stores them and updates each level; the trainer
+(``ideas/trainer.py``) owns the envs, the loop, evaluation, early stopping and the checkpoint state. A plugin
+touches none of that, nor MPI: gradients are averaged in :meth:`Framework.optimize`, values reduced by
+:meth:`Framework.min_over_workers` and :meth:`Framework.max_over_workers`.
 """
 
 from __future__ import annotations
 
 import abc
-import math
-import time
 from collections.abc import Callable, Iterable
 from typing import Any, ClassVar
 
@@ -30,16 +27,12 @@ from torch import nn
 from ideas import actor_critic, mpi
 from ideas.actor_critic import ActorCriticNetworks
 from ideas.algorithms.declarations import ActorCriticHyperparameters, FrameworkHyperparameters
-from ideas.failures import TrainingDiverged
-from ideas.hierarchy import EpisodeRecord, EpisodeRunner
 from ideas.level import Level
-from ideas.loop import LoopObserver, LoopState
 from ideas.machine import cpu_has_native_bf16
 from ideas.replay import Batch, LevelReplay
 from ideas.settings import RunSettings
-from ideas.training_state import declared_parts, level_state, load_level_state, parameter_digest
 
-__all__ = ["ActorCriticHyperparameters", "Batch", "Framework", "FrameworkHyperparameters", "TrainingDiverged"]
+__all__ = ["ActorCriticHyperparameters", "Batch", "Framework", "FrameworkHyperparameters"]
 
 # What a plugin class may define among the names the framework's class has: everything else is the framework's.
 PLUGIN_DEFINES = frozenset({"Hyperparameters", "Networks", "Estimators", "train", "act"})
@@ -99,15 +92,9 @@ class Framework(abc.ABC):
         self.rng = level.rng
         self.obs_dim, self.goal_dim, self.act_dim = self.space.obs_dim, self.space.goal_dim, self.space.act_dim
         self.input_dim = self.obs_dim + self.goal_dim
-        windows = level.hierarchy.hindsight_windows if self.space.index > 0 else 0
-        self.replay = LevelReplay(self.space, hp, level.rng, self.device, windows)
-        # The levels bottom-up (this one last); only the top level runs episodes and the loop.
-        self.levels: list[Framework] = [*(level.below.levels if level.below else []), self]
-        self.envs = level.envs
-        self.episodes = EpisodeRunner(self.levels, level.envs, level.hierarchy, level.rng) if level.envs else None
-        # One loop position for all levels, so a plugin reads the epoch (self.loop.epoch) at any level.
-        self.loop = level.below.loop if level.below else LoopState()
-        self.stop_requested = False
+        self.replay = LevelReplay(self.space, hp, level.rng, self.device, level.hindsight_windows)
+        # The trainer's loop position, one object for all levels: a plugin reads the epoch (self.loop.epoch).
+        self.loop = level.loop
         networks = actor_critic.build(self.Networks, self.input_dim, self.act_dim, hp, self.device)
         self._networks, self._optimizers = networks.modules, networks.optimizers
         self._estimators = {name: make(hp) for name, make in self.Estimators.items()}
@@ -199,204 +186,27 @@ class Framework(abc.ABC):
             return self.rng.uniform(-1.0, 1.0, self.act_dim).astype(np.float32)
         return self.policy_action(observation, goal, deterministic=False)
 
-    def test_policy(self) -> Callable[[dict[str, np.ndarray]], np.ndarray]:
-        """A deterministic per-step policy for one test episode (env observation dict -> env action), as the
-        test episodes act; in a hierarchy it keeps each level's current subgoal (its ``subgoals``)."""
-        return self.episodes.policy()
-
-    # ----------------------------------------------------------------- the loop (top level)
-    def learn(self, observer: LoopObserver | None = None) -> list[dict[str, float]]:
-        """Train until ``run.n_epochs`` epochs (or early stopping); returns the per-epoch metrics.
-
-        Continues from :attr:`loop` (as :meth:`load_training_state` left it, if a checkpoint was loaded) and
-        reports every event to ``observer``. A stop requested through :attr:`stop_requested` (checked between
-        episodes, on all workers together) calls ``observer.stopping`` and raises :class:`KeyboardInterrupt`.
-        """
-        observer = observer or LoopObserver()
-        loop = self.loop
-        mpi.broadcast_tensors(self.synced_tensors())
-        episodes_per_epoch = self.run.epoch_steps // self.envs.episode_steps
-        observer.started(loop)
-        while loop.epoch < self.run.n_epochs and not self._stopped_early():
-            start = time.perf_counter()
-            while loop.episode_in_epoch < episodes_per_epoch:
-                if self._stop_now():
-                    loop.epoch_seconds += time.perf_counter() - start
-                    observer.stopping(loop)
-                    raise KeyboardInterrupt
-                self._learn_from(self.collect_episode())
-                loop.episode_in_epoch += 1
-                observer.episode_done(loop, self.envs.episode_steps * self.world_size)
-            loop.epoch_seconds += time.perf_counter() - start
-            metrics = self._finish_epoch(episodes_per_epoch)
-            observer.epoch_done(loop, metrics)
-        return loop.history
-
-    def collect_episode(self) -> EpisodeRecord:
-        """Run one exploring episode through the levels in this worker's training env."""
-        record = self.episodes.train_episode()
-        self.loop.env_steps += self.envs.episode_steps * self.world_size
-        return record
-
-    def _learn_from(self, record: EpisodeRecord) -> None:
-        """Store every level's attempts, then give each level the updates its new transitions are owed."""
-        self.remember(record)
-        for level, attempts in zip(self.levels, record.attempts, strict=True):
-            transitions = len(attempts) * level.space.horizon
-            for _ in range(self.loop.owed_updates(level.space.index, level.hp.updates_per_step * transitions)):
-                self._update(level)
-
-    def remember(self, record: EpisodeRecord) -> None:
-        """Store every level's attempts and hindsight windows of an episode in its replay, and count its subgoals
-        for the epoch."""
-        for level, attempts, windows in zip(self.levels, record.attempts, record.windows, strict=True):
-            for attempt in attempts:
-                level.replay.store(attempt)
-            level.replay.store_windows(windows)
-        for name, count in record.subgoal_counts.items():
-            self.loop.subgoal_counts[name] = self.loop.subgoal_counts.get(name, 0.0) + count
-
-    def _update(self, level: Framework) -> None:
-        """One update of ``level`` on a fresh batch; its metrics are summed into the epoch's."""
-        with torch.autocast(self.device.type, dtype=torch.bfloat16, enabled=self.bf16):
-            metrics = level.train(level.sample_batch())
-        self.loop.add_update(self._metric_prefix(level), metrics)
-
     def sample_batch(self) -> Batch:
         """A relabelled, normalised batch of ``hp.batch_size`` transitions of this level as tensors."""
         return self.replay.sample(self.hp.batch_size)
 
-    def _metric_prefix(self, level: Framework) -> str:
-        return f"{level.space.name}/" if self.space.in_hierarchy else "train/"
-
-    def _finish_epoch(self, n_episodes: int) -> dict[str, float]:
-        """Average the epoch's train metrics, evaluate, check for divergence, reset the epoch counters."""
-        loop = self.loop
-        loop.epoch += 1
-        metrics = loop.train_metrics() | self._subgoal_metrics()
-        bad = [k for k, v in metrics.items() if not math.isfinite(v)]
-        if bad or not self._parameters_finite():
-            what = ", ".join(bad) if bad else "a network parameter"
-            raise TrainingDiverged(f"training diverged in epoch {loop.epoch}: {what} is not finite")
-        start = time.perf_counter()
-        metrics |= self.evaluate()
-        metrics["time/eval_seconds"] = time.perf_counter() - start
-        metrics["time/env_steps"] = float(loop.env_steps)
-        # Training throughput: env steps of all workers per second of rollouts and updates (evaluation excluded).
-        metrics["time/steps_per_s"] = n_episodes * self.envs.episode_steps * self.world_size / loop.epoch_seconds
-        metrics["time/train_seconds"] = self._train_seconds_before() + loop.epoch_seconds
-        metrics["time/epoch"] = float(loop.epoch)
-        loop.history.append(metrics)
-        loop.streak = loop.streak + 1 if self._reached_goal(metrics) else 0
-        loop.start_epoch()
-        return metrics
-
-    def _train_seconds_before(self) -> float:
-        """Rollout and update seconds of the epochs already finished (0 for a checkpoint that predates the
-        metric: its epochs' seconds are summed from their env steps and throughput)."""
-        history = self.loop.history
-        if not history:
-            return 0.0
-        if "time/train_seconds" in history[-1]:
-            return history[-1]["time/train_seconds"]
-        steps = [0.0] + [epoch["time/env_steps"] for epoch in history]
-        return sum((b - a) / e["time/steps_per_s"] for a, b, e in zip(steps[:-1], steps[1:], history, strict=True))
-
-    def _subgoal_metrics(self) -> dict[str, float]:
-        """Per level above the bottom, over all workers' training episodes of the epoch: the share of subgoals
-        reached, the share tested, and the share of tested subgoals missed (each penalised)."""
-        if not self.space.in_hierarchy:
-            return {}
-        names = [f"level{i}/{what}" for i in range(1, len(self.levels)) for what in COUNTED]
-        totals = mpi.allreduce_sum(np.array([self.loop.subgoal_counts.get(n, 0.0) for n in names], np.float64))
-        counts = dict(zip(names, totals, strict=True))
-        metrics = {}
-        for i in range(1, len(self.levels)):
-            proposed, tested = counts[f"level{i}/subgoals"], counts[f"level{i}/tested"]
-            metrics[f"level{i}/subgoal_success_rate"] = counts[f"level{i}/reached"] / max(proposed, 1.0)
-            metrics[f"level{i}/subgoal_test_share"] = tested / max(proposed, 1.0)
-            metrics[f"level{i}/tested_missed_rate"] = counts[f"level{i}/penalties"] / max(tested, 1.0)
-        return metrics
-
-    def _stopped_early(self) -> bool:
-        return self.loop.streak >= self.run.early_stop.patience
-
-    def _stop_now(self) -> bool:
-        """Whether any worker was asked to stop (decided together, so all ranks stop at the same episode)."""
-        if self.world_size == 1:
-            return self.stop_requested
-        return bool(mpi.allreduce_max(np.array([float(self.stop_requested)]))[0])
-
-    def _parameters_finite(self) -> bool:
-        return all(bool(torch.isfinite(t).all()) for t in self.synced_tensors() if t.is_floating_point())
-
-    def _reached_goal(self, metrics: dict[str, float]) -> bool:
-        threshold = self.run.early_stop.success_rate
-        return threshold is not None and metrics["test/success_rate"] >= threshold
-
-    def evaluate(self) -> dict[str, float]:
-        """Deterministic test episodes on every worker; success is ``info['is_success']`` at the final step.
-
-        Returns the mean success rate and the mean episode return (sum of rewards) over all workers' episodes.
-        """
-        successes, returns = 0.0, 0.0
-        for _ in range(self.run.eval_episodes):
-            success, total = self.episodes.test_episode()
-            successes += success
-            returns += total
-        sums = mpi.allreduce_sum(np.array([successes, returns, self.run.eval_episodes], np.float64))
-        return {"test/success_rate": sums[0] / sums[2], "test/mean_return": sums[1] / sums[2]}
-
-    @property
-    def test_seed(self) -> int:
-        """The reset seed of this worker's first test episode."""
-        return self.envs.first_test_seed
-
-    def deployment_state(self) -> dict[str, Any]:
-        """What a deployed policy needs: each level's :meth:`policy_state` and normalisers (bottom-up); for a
-        flat agent the one level's ``policy`` and ``normalizers``."""
-        states = [{"policy": lvl.policy_state(), "normalizers": lvl.replay.normalizer_state()} for lvl in self.levels]
-        return states[0] if len(states) == 1 else {"levels": states}
-
-    # ----------------------------------------------------------------- checkpoint state
+    # ----------------------------------------------------------------- state
     def synced_tensors(self) -> Iterable[torch.Tensor]:
-        """Every declared module's parameters and buffers, of every level (broadcast, digested, checked)."""
-        for level in self.levels:
-            for module in level.modules().values():
-                yield from module.parameters()
-                yield from module.buffers()
-
-    def training_state(self, include_buffer: bool) -> dict[str, Any]:
-        """The whole state needed to continue training exactly: every level's declared parts and replay,
-        the random streams, the loop position."""
-        return {
-            "levels": [level_state(level, include_buffer) for level in self.levels],
-            "rng": {"torch": torch.get_rng_state(), "numpy": self.rng.bit_generator.state, **self.envs.state_dict()},
-            "loop": self.loop.state_dict(),
-        }
-
-    def load_training_state(self, state: dict[str, Any], worker_state: bool = True) -> None:
-        """Restore :meth:`training_state`; without ``worker_state`` only the shared parts and the loop
-        position (other MPI ranks: their own buffers and random streams start afresh)."""
-        if len(state["levels"]) != len(self.levels):
-            raise ValueError(f"the checkpoint has {len(state['levels'])} level(s), this agent {len(self.levels)}")
-        for level, saved in zip(self.levels, state["levels"], strict=True):
-            load_level_state(level, saved, worker_state)
-        self.loop.load_state_dict(state["loop"])
-        if not worker_state:
-            return
-        rng = state["rng"]
-        torch.set_rng_state(rng["torch"])
-        self.rng.bit_generator.state = rng["numpy"]
-        self.envs.load_state_dict(rng)
-
-    def parameter_digest(self) -> str:
-        """SHA-256 of every trained tensor's bytes: equal on all workers when they are in sync."""
-        return parameter_digest(self.synced_tensors())
+        """Every declared module's parameters and buffers (broadcast, digested and compared across workers)."""
+        for module in self._networks.values():
+            yield from module.parameters()
+            yield from module.buffers()
 
     def declared_parts(self) -> dict[str, Any]:
-        """This level's declared state: modules, optimisers and estimators, by name."""
-        return declared_parts(self)
+        """This level's declared state, by name: its modules, optimisers and estimators.
 
-
-COUNTED = ("subgoals", "reached", "tested", "penalties")
+        Raises:
+            TypeError: two declarations share a name.
+        """
+        parts: dict[str, Any] = {}
+        for group in (self.modules(), self.optimizers(), self.estimators()):
+            clash = parts.keys() & group.keys()
+            if clash:
+                raise TypeError(f"{type(self).__name__} declares {', '.join(sorted(clash))} twice")
+            parts |= group
+        return parts

@@ -31,18 +31,14 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import torch
 
-from ideas import mpi
 from ideas.her import Episode
 from ideas.hierarchy_settings import HierarchySettings
-from ideas.level import Level, LevelSpace
-from ideas.rollouts import RANK_SEED_OFFSET, EnvFactory, TrainingEnvs, goal_box
-from ideas.training_state import check_declared
+from ideas.level import LevelSpace
+from ideas.rollouts import TrainingEnvs, goal_box
 
 if TYPE_CHECKING:
     from ideas.framework import Framework
-    from ideas.settings import RunSettings
 
 Observation = dict[str, np.ndarray]
 
@@ -66,25 +62,24 @@ class EpisodeRecord:
 class EpisodeRunner:
     """Runs training and test episodes through ``levels`` (bottom-up) in a worker's envs."""
 
-    def __init__(self, levels: Sequence[Framework], envs: TrainingEnvs, settings: HierarchySettings,
-                 rng: np.random.Generator) -> None:
+    def __init__(self, levels: Sequence[Framework], settings: HierarchySettings, rng: np.random.Generator) -> None:
         self.levels = list(levels)
-        self.envs = envs
         self.settings = settings
         self.rng = rng
 
-    def train_episode(self) -> EpisodeRecord:
-        """One exploring episode in the training env, every level's attempts recorded."""
+    def train_episode(self, envs: TrainingEnvs) -> EpisodeRecord:
+        """One exploring episode in the training env of ``envs``, every level's attempts recorded."""
         record = EpisodeRecord([[] for _ in self.levels], [[] for _ in self.levels])
-        obs = self.envs.reset_train()
+        obs = envs.reset_train()
         top = len(self.levels) - 1
-        self._attempt(top, obs, obs["desired_goal"], _Stepper(self.envs.train, obs), noise=True, record=record)
+        self._attempt(top, obs, obs["desired_goal"], _Stepper(envs.train, obs), noise=True, record=record)
         return record
 
-    def test_episode(self) -> tuple[float, float]:
-        """One deterministic episode in the test env: (success at its final step, sum of its rewards)."""
-        obs = self.envs.reset_test()
-        stepper = _Stepper(self.envs.test, obs)
+    def test_episode(self, envs: TrainingEnvs) -> tuple[float, float]:
+        """One deterministic episode in the test env of ``envs``: (success at its final step, sum of its
+        rewards)."""
+        obs = envs.reset_test()
+        stepper = _Stepper(envs.test, obs)
         self._attempt(len(self.levels) - 1, obs, obs["desired_goal"], stepper, noise=False, record=None)
         return float(stepper.info.get("is_success", 0.0)), stepper.total_reward
 
@@ -262,21 +257,3 @@ def level_spaces(env: Any, settings: HierarchySettings) -> list[LevelSpace]:
                    horizons[i], reward_fn, dt * steps[i], steps[i], offset if i > 0 else None)
         for i, (low, high) in enumerate(boxes)
     ]
-
-
-def build_levels(plugin: type[Framework], make_env: EnvFactory, hps: Sequence[Any], run: RunSettings,
-                 settings: HierarchySettings) -> Framework:
-    """The agent: one ``plugin`` instance per level, built bottom-up; returns the top level, which owns the
-    envs and the loop. Seeds torch and the worker's random stream first (seed + 1000·rank)."""
-    rank = mpi.rank()
-    torch.manual_seed(run.seed + RANK_SEED_OFFSET * rank)
-    rng = np.random.default_rng(run.seed + RANK_SEED_OFFSET * rank)
-    envs = TrainingEnvs(make_env, run.seed, rank)
-    spaces = level_spaces(envs.train, settings)
-    levels: list[Framework] = []
-    for space, hp in zip(spaces, hps, strict=True):
-        top = space.index == len(spaces) - 1
-        below = levels[-1] if levels else None
-        levels.append(plugin(Level(space, rng, settings, below, envs if top else None), hp, run))
-        check_declared(levels[-1])
-    return levels[-1]

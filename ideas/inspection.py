@@ -9,16 +9,16 @@ from pathlib import Path
 import torch
 
 from ideas.checkpoint import FILENAME, TrainingCheckpoint
-from ideas.framework import Framework
 from ideas.hyperparameters import ConfigError
-from ideas.runner import trained_agent
+from ideas.runner import trained_run
+from ideas.trainer import Trainer
 
 
-def inspected_agent(
+def inspected_run(
     parser: argparse.ArgumentParser, levels: int
-) -> tuple[Framework, TrainingCheckpoint, argparse.Namespace]:
+) -> tuple[Trainer, TrainingCheckpoint, argparse.Namespace]:
     """For a script that inspects a trained agent of ``levels`` levels: adds the ``run_dir`` argument to
-    ``parser``, parses the command line and loads the run's agent in its trained state (its torch RNG state
+    ``parser``, parses the command line and loads the run's trainer, its agent in its trained state (its torch RNG state
     restored, so the script's results repeat), on one torch thread. A directory without a readable checkpoint,
     or a run with another number of levels, is a one-line parser error (exit 2)."""
     parser.add_argument("run_dir", type=Path, help=f"a run directory of an agent of {levels} levels (checkpoint.pt)")
@@ -26,10 +26,10 @@ def inspected_agent(
     if not (args.run_dir / FILENAME).is_file():
         parser.error(f"no {FILENAME} in {args.run_dir}; pass the directory of a run that wrote one")
     try:
-        agent, state = trained_agent(args.run_dir)
+        trainer, state = trained_run(args.run_dir)
     except ConfigError as error:
         parser.error(str(error).removeprefix("resume: "))
     torch.set_num_threads(1)
-    if len(agent.levels) != levels:
-        parser.error(f"{args.run_dir} holds an agent of {len(agent.levels)} level(s); this needs {levels}")
-    return agent, state, args
+    if len(trainer.agent.levels) != levels:
+        parser.error(f"{args.run_dir} holds an agent of {len(trainer.agent.levels)} level(s); this needs {levels}")
+    return trainer, state, args

@@ -11,15 +11,10 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ideas.hierarchy_settings import HierarchySettings
-
-if TYPE_CHECKING:
-    from ideas.framework import Framework
-    from ideas.rollouts import TrainingEnvs
+from ideas.loop import LoopState
 
 RewardFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
@@ -116,12 +111,11 @@ class LevelSpace:
 
 @dataclass
 class Level:
-    """What a plugin instance is given to learn one level: its space, the random stream of its worker, the
-    hierarchy's settings, the level below it (None at the bottom) and, for the top level only, the envs it
-    runs episodes in."""
+    """What a plugin instance is given to learn one level: its space, the random stream of its worker, how many
+    hindsight windows its replay keeps per attempt (0 at the bottom) and the loop position it may read (one
+    object for every level of the agent, owned by the trainer)."""
 
     space: LevelSpace
     rng: np.random.Generator
-    hierarchy: HierarchySettings
-    below: Framework | None = None
-    envs: TrainingEnvs | None = None
+    hindsight_windows: int
+    loop: LoopState

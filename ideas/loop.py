@@ -1,4 +1,4 @@
-"""The training loop's position, held by the framework as one object, and the events the loop reports.
+"""The training loop's position, held by the trainer as one object, and the events the loop reports.
 
 :class:`LoopState` is checkpointed as a whole, so a plugin's attributes cannot clobber the loop's counters and
 the checkpoint code does not list them one by one. :class:`LoopObserver` receives every event of the loop; the
@@ -56,6 +56,11 @@ class LoopState:
         for key, value in metrics.items():
             name = prefix + key
             self.sums[name] = self.sums.get(name, 0.0) + value.detach().float()
+
+    def add_subgoal_counts(self, counts: dict[str, float]) -> None:
+        """Add one training episode's subgoal counts (``level<i>/<what>``) to the epoch's."""
+        for name, count in counts.items():
+            self.subgoal_counts[name] = self.subgoal_counts.get(name, 0.0) + count
 
     def train_metrics(self) -> dict[str, float]:
         """The epoch's metric sums averaged over its updates of the same prefix."""

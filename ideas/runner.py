@@ -1,4 +1,4 @@
-"""Runs one validated training job: builds the plugin, tracks it in MLflow, writes its artifacts.
+"""Runs one validated training job: builds its trainer, tracks it in MLflow, writes its artifacts.
 
 Every exit path closes the MLflow run: FINISHED, FAILED on an exception, KILLED on Ctrl-C.
 """
@@ -25,8 +25,6 @@ from ideas.config import RunSpec, load_spec
 from ideas.envs.registry import make_env
 from ideas.exit_codes import EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERRUPTED, EXIT_WRITE_FAILED
 from ideas.failures import TrainingDiverged, first_line
-from ideas.framework import Framework
-from ideas.hierarchy import build_levels
 from ideas.learning_curve import plot_success
 from ideas.loop import LoopObserver, LoopState
 from ideas.machine import describe
@@ -36,25 +34,26 @@ from ideas.rendering import record_episode
 from ideas.resume import Resumption
 from ideas.run_directory import RunDirectoryGone, check_present
 from ideas.tracking import FAILURE_TAG, MlflowTracker, NullTracker, Tracker, mark_run_failed, param_text
+from ideas.trainer import Trainer, build_trainer
 
 log = logging.getLogger("ideas")
 
 
-def build_agent(spec: RunSpec) -> Framework:
-    """The plugin instance for ``spec``, with its training and evaluation envs."""
+def trainer_for(spec: RunSpec) -> Trainer:
+    """The trainer of ``spec``: its agent (one plugin instance per level) and its training and test envs."""
     torch.set_num_threads(spec.run.torch_threads)
     # Trained weights and Adam moments drift into subnormal floats, which run ~2x slower on CPUs.
     torch.set_flush_denormal(True)
     make = partial(make_env, spec.env_name, spec.env_params)
-    return build_levels(spec.algorithm, make, spec.level_hps, spec.run, spec.hierarchy)
+    return build_trainer(spec.algorithm, make, spec.level_hps, spec.run, spec.hierarchy)
 
 
-def trained_agent(run_dir: Path) -> tuple[Framework, TrainingCheckpoint]:
-    """The agent of a run directory's ``checkpoint.pt`` in its trained state, and the checkpoint."""
+def trained_run(run_dir: Path) -> tuple[Trainer, TrainingCheckpoint]:
+    """The trainer of a run directory's ``checkpoint.pt``, its agent in its trained state, and the checkpoint."""
     state = TrainingCheckpoint.load(run_dir / FILENAME)
-    agent = build_agent(load_spec(state.config))
-    agent.load_training_state(state.training)
-    return agent, state
+    trainer = trainer_for(load_spec(state.config))
+    trainer.load_training_state(state.training)
+    return trainer, state
 
 
 class RunObserver(LoopObserver):
@@ -115,16 +114,16 @@ def execute(spec: RunSpec, config: dict[str, Any], output_dir: Path, resumed: Re
     Ctrl-C / SIGTERM; ``resumed`` (a validated resume) continues its run. If any rank raises under MPI, the
     run is marked FAILED and the whole job is aborted so no worker waits forever in a collective.
     """
-    agent = build_agent(spec)
-    if resumed is not None and not restored(agent, resumed.checkpoint, output_dir):
+    trainer = trainer_for(spec)
+    if resumed is not None and not restored(trainer, resumed.checkpoint, output_dir):
         return EXIT_BAD_INPUT
-    return TrainingRun(spec, config, output_dir, agent, resumed).run()
+    return TrainingRun(spec, config, output_dir, trainer, resumed).run()
 
 
-def restored(agent: Framework, checkpoint: TrainingCheckpoint, output_dir: Path) -> bool:
-    """Load ``checkpoint`` into ``agent``; False (after one line on rank 0) if it does not fit its networks."""
+def restored(trainer: Trainer, checkpoint: TrainingCheckpoint, output_dir: Path) -> bool:
+    """Load ``checkpoint`` into ``trainer``; False (after one line on rank 0) if it does not fit its networks."""
     try:
-        agent.load_training_state(checkpoint.training, worker_state=mpi.is_root())
+        trainer.load_training_state(checkpoint.training, worker_state=mpi.is_root())
     except (RuntimeError, KeyError, ValueError) as exc:
         if mpi.is_root():
             print(
@@ -137,18 +136,18 @@ def restored(agent: Framework, checkpoint: TrainingCheckpoint, output_dir: Path)
 
 
 class TrainingRun:
-    """One training job on this rank: its agent, its MLflow run (rank 0), its checkpoints and artifacts.
+    """One training job on this rank: its trainer, its MLflow run (rank 0), its checkpoints and artifacts.
 
     :meth:`run` closes the MLflow run on every exit path: FINISHED, FAILED on an exception, KILLED on Ctrl-C.
     """
 
     def __init__(
-        self, spec: RunSpec, config: dict[str, Any], output_dir: Path, agent: Framework, resumed: Resumption | None
+        self, spec: RunSpec, config: dict[str, Any], output_dir: Path, trainer: Trainer, resumed: Resumption | None
     ) -> None:
         self.spec = spec
         self.config = config
         self.output_dir = output_dir.resolve()
-        self.agent = agent
+        self.trainer = trainer
         self.resumed = resumed
         self.tracker: Tracker = NullTracker()
         self.run_id: str | None = None
@@ -182,7 +181,7 @@ class TrainingRun:
         if mpi.is_root():
             mlflow = self.spec.run.mlflow
             continued = self.resumed.continued_run_id if self.resumed else None
-            params = self.spec.params(self.agent.world_size)
+            params = self.spec.params(self.trainer.world_size)
             self.tracker = MlflowTracker(mlflow.tracking_uri, mlflow.experiment, params, self.tags(), continued)
             if self.resumed is not None:
                 self.record_resume(self.resumed)
@@ -213,19 +212,19 @@ class TrainingRun:
 
     def checkpoint(self, loop: LoopState) -> TrainingCheckpoint:
         """The run's checkpoint at ``loop``."""
-        training = self.agent.training_state(include_buffer=self.spec.run.checkpoint.buffer)
+        training = self.trainer.training_state(include_buffer=self.spec.run.checkpoint.buffer)
         directory = str(self.output_dir)
-        return TrainingCheckpoint(training, self.config, self.run_id, directory, self.agent.world_size, loop.epoch)
+        return TrainingCheckpoint(training, self.config, self.run_id, directory, self.trainer.world_size, loop.epoch)
 
     def train(self) -> list[dict[str, float]]:
-        """The agent's training to the end of its budget, with the bar, the checkpoints and Ctrl-C handled."""
+        """The trainer's training to the end of its budget, with the bar, the checkpoints and Ctrl-C handled."""
         run = self.spec.run
-        progress = Progress(run.n_epochs * run.epoch_steps * self.agent.world_size, run.n_epochs, mpi.is_root())
+        progress = Progress(run.n_epochs * run.epoch_steps * self.trainer.world_size, run.n_epochs, mpi.is_root())
         resumed_as = None if self.resumed is None else self.resumed_label()
         observer = RunObserver(self.tracker, progress, self.checkpoint, self.checkpoint_path, resumed_as)
-        with stop_on_signals(self.agent):
+        with stop_on_signals(self.trainer):
             try:
-                return self.agent.learn(observer)
+                return self.trainer.learn(observer)
             finally:
                 progress.close()
 
@@ -236,12 +235,12 @@ class TrainingRun:
 
     def finish(self, history: list[dict[str, float]]) -> None:
         """Check the workers agree, then (rank 0) write the artifacts and the summary."""
-        check_workers_in_sync(self.agent, self.tracker)
+        check_workers_in_sync(self.trainer, self.tracker)
         if not mpi.is_root():
             return
         check_present(self.output_dir)
         config_yaml = yaml.safe_dump(self.config, sort_keys=False)
-        write_artifacts(self.agent, self.spec, history, config_yaml, self.output_dir, self.tracker)
+        write_artifacts(self.trainer, self.spec, history, config_yaml, self.output_dir, self.tracker)
         mlflow = self.spec.run.mlflow
         for line in summary(history, self.output_dir, self.run_id, mlflow.tracking_uri, mlflow.experiment):
             print(line)
@@ -256,7 +255,7 @@ class TrainingRun:
         else:
             message = f"{exc.strerror}; free space or fix the folder, then {self.how_to_continue()}"
             code = EXIT_WRITE_FAILED
-        if self.agent.world_size > 1:
+        if self.trainer.world_size > 1:
             self.abort_job(exc, f"error: [rank {mpi.rank()}] {message}", code)
         if mpi.is_root():
             print(f"error: {message}", file=sys.stderr)
@@ -299,7 +298,7 @@ class TrainingRun:
         job."""
         log.info(f"error: rank {mpi.rank()}: {failure_reason(exc)}", exc_info=exc)
         self.record_failure(exc)
-        if self.agent.world_size > 1:
+        if self.trainer.world_size > 1:
             self.tracker.end("FAILED")
             mpi.abort_on_error(exc)
 
@@ -332,13 +331,13 @@ def failure_reason(exc: BaseException) -> str:
 
 
 @contextmanager
-def stop_on_signals(agent: Framework) -> Iterator[None]:
-    """First Ctrl-C or SIGTERM: ask ``agent`` to checkpoint and stop at the next episode; second: stop now."""
+def stop_on_signals(trainer: Trainer) -> Iterator[None]:
+    """First Ctrl-C or SIGTERM: ask ``trainer`` to checkpoint and stop at the next episode; second: stop now."""
 
     def handler(signum: int, frame: Any) -> None:
-        if agent.stop_requested:
+        if trainer.stop_requested:
             raise KeyboardInterrupt
-        agent.stop_requested = True
+        trainer.stop_requested = True
 
     previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
@@ -357,9 +356,9 @@ def log_missing_epochs(tracker: Tracker, history: list[dict[str, float]]) -> Non
             tracker.log_metrics(metrics, step=step)
 
 
-def check_workers_in_sync(agent: Framework, tracker: Tracker) -> None:
+def check_workers_in_sync(trainer: Trainer, tracker: Tracker) -> None:
     """Compare every worker's parameter digest; record them as a tag, and fail if any worker diverged."""
-    digests = mpi.gather(agent.parameter_digest())
+    digests = mpi.gather(trainer.parameter_digest())
     if not mpi.is_root():
         return
     tracker.set_tag("mpi.parameter_digests", ",".join(d[:16] for d in digests))
@@ -368,7 +367,7 @@ def check_workers_in_sync(agent: Framework, tracker: Tracker) -> None:
 
 
 def write_artifacts(
-    agent: Framework,
+    trainer: Trainer,
     spec: RunSpec,
     history: list[dict[str, float]],
     config_yaml: str,
@@ -379,7 +378,7 @@ def write_artifacts(
     output_dir.mkdir(parents=True, exist_ok=True)
     config_path = output_dir / "config.yaml"
     config_path.write_text(config_yaml)
-    deployed = policy_checkpoint(agent, spec) | {"config": yaml.safe_load(config_yaml)}
+    deployed = policy_checkpoint(trainer, spec) | {"config": yaml.safe_load(config_yaml)}
     policy = save_atomic(deployed, output_dir / "policy.pt")
     title = f"{spec.algorithm_name} on {spec.env_name}, seed {spec.run.seed}"
     curve = plot_success(history, output_dir / "learning_curve.png", title)
@@ -388,23 +387,23 @@ def write_artifacts(
     tracker.log_policy_model(policy)
     if spec.run.video:
         try:
-            tracker.log_artifact(record_video(agent, spec, output_dir / "test_episode.gif"))
+            tracker.log_artifact(record_video(trainer, spec, output_dir / "test_episode.gif"))
         except Exception as exc:  # the video is optional: the trained run and its other artifacts stand
             reason = first_line(exc)
             print(f"warning: video=true: recording the test episode failed ({reason}); no GIF logged", file=sys.stderr)
             tracker.set_tag("ideas.video_error", reason)
 
 
-def record_video(agent: Framework, spec: RunSpec, path: Path) -> Path:
+def record_video(trainer: Trainer, spec: RunSpec, path: Path) -> Path:
     """One deterministic test episode of the trained policy as a GIF."""
     env = make_env(spec.env_name, spec.env_params, render_mode="rgb_array")
-    return record_episode(env, agent.test_policy(), path, agent.test_seed)
+    return record_episode(env, trainer.test_policy(), path, trainer.test_seed)
 
 
-def policy_checkpoint(agent: Framework, spec: RunSpec) -> dict[str, Any]:
+def policy_checkpoint(trainer: Trainer, spec: RunSpec) -> dict[str, Any]:
     """What a deployed policy needs (the plugin's policy weights and the normalisers) and the run's params."""
-    params = {k: str(v) for k, v in spec.params(agent.world_size).items()}
-    return agent.deployment_state() | {"params": params}
+    params = {k: str(v) for k, v in spec.params(trainer.world_size).items()}
+    return trainer.deployment_state() | {"params": params}
 
 
 def run_tags() -> dict[str, str]:

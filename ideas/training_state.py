@@ -17,28 +17,13 @@ import torch
 if TYPE_CHECKING:
     from ideas.framework import Framework
 
-# Attributes the framework owns and saves itself (the replay with its buffer option, the loop, the envs).
-FRAMEWORK_OWNED = ("replay", "loop", "envs", "episodes", "levels")
-
-
-def declared_parts(level: Framework) -> dict[str, Any]:
-    """The level's modules, optimisers and estimators by name.
-
-    Raises:
-        TypeError: two declarations share a name.
-    """
-    parts: dict[str, Any] = {}
-    for group in (level.modules(), level.optimizers(), level.estimators()):
-        clash = parts.keys() & group.keys()
-        if clash:
-            raise TypeError(f"{type(level).__name__} declares {', '.join(sorted(clash))} twice")
-        parts |= group
-    return parts
+# Attributes the framework owns and saves itself: the replay (with its buffer option) and the trainer's loop.
+FRAMEWORK_OWNED = ("replay", "loop")
 
 
 def undeclared_state(level: Framework) -> list[str]:
     """Attributes of ``level`` with ``state_dict`` and ``load_state_dict`` that no declaration names."""
-    declared = [id(part) for part in declared_parts(level).values()]
+    declared = [id(part) for part in level.declared_parts().values()]
     return [
         name
         for name, value in vars(level).items()
@@ -66,7 +51,7 @@ def check_declared(level: Framework) -> None:
 def level_state(level: Framework, include_buffer: bool) -> dict[str, Any]:
     """One level's declared parts and replay (with its HER buffer if ``include_buffer``)."""
     return {
-        "parts": {name: part.state_dict() for name, part in declared_parts(level).items()},
+        "parts": {name: part.state_dict() for name, part in level.declared_parts().items()},
         "replay": level.replay.state_dict(include_buffer),
     }
 
@@ -77,7 +62,7 @@ def load_level_state(level: Framework, state: dict[str, Any], worker_state: bool
     Raises:
         KeyError: a declared part is missing from ``state`` (a checkpoint of another version of the code).
     """
-    for name, part in declared_parts(level).items():
+    for name, part in level.declared_parts().items():
         part.load_state_dict(state["parts"][name])
     level.replay.load_state_dict(state["replay"], worker_state)
 

@@ -13,7 +13,8 @@ import pytest
 
 from ideas.config import RunSpec, spec_from_overrides
 from ideas.framework import Framework
-from ideas.runner import build_agent
+from ideas.runner import trainer_for
+from ideas.trainer import Trainer
 
 ROOT = Path(__file__).resolve().parent.parent
 TRAIN = ROOT / "experiment" / "train.py"
@@ -44,9 +45,18 @@ def compose_spec(*overrides: str) -> RunSpec:
     return spec_from_overrides(overrides)
 
 
-def make_agent(*overrides: str) -> Framework:
-    """A plugin instance for the composed config."""
-    return build_agent(compose_spec(*overrides))
+def make_trainer(*overrides: str) -> Trainer:
+    """The trainer (its agent, envs and loop) of the composed config."""
+    return trainer_for(compose_spec(*overrides))
+
+
+def make_level(*overrides: str, episodes: int = 0) -> Framework:
+    """The one level (plugin instance) of a flat agent of the composed config, with ``episodes`` exploring
+    episodes of its trainer stored in its replay."""
+    trainer = make_trainer(*overrides)
+    for _ in range(episodes):
+        trainer.agent.remember(trainer.collect_episode())
+    return trainer.agent.levels[0]
 
 
 def run_train(tmp_path: Path, *args: str, timeout: float = 300, cwd: Path | None = None) -> subprocess.CompletedProcess:

@@ -14,8 +14,8 @@ from mlflow.tracking import MlflowClient
 
 from ideas.checkpoint import CheckpointWriteError, TrainingCheckpoint, unchecked
 from ideas.hyperparameters import ConfigError
-from ideas.inspection import inspected_agent
-from ideas.runner import interrupted_message, trained_agent
+from ideas.inspection import inspected_run
+from ideas.runner import interrupted_message, trained_run
 from tests.conftest import ROOT, TINY, TRAIN, experiment_id, run_train, tracking_uri
 
 RUN = (
@@ -278,26 +278,26 @@ def test_an_interrupt_before_any_checkpoint_says_there_is_nothing_to_resume(tmp_
     assert f"continue with resume={tmp_path}" in interrupted_message(tmp_path / "checkpoint.pt", tmp_path)
 
 
-def test_trained_agent_comes_back_from_a_run_directory_in_its_trained_state(tmp_path, capsys, monkeypatch):
+def test_a_trained_run_comes_back_from_its_directory_in_its_trained_state(tmp_path, capsys, monkeypatch):
     assert run_train(tmp_path, *RUN).returncode == 0
-    agent, state = trained_agent(tmp_path / "out")
-    assert agent.loop.env_steps == state.training["loop"]["env_steps"] > 0
-    for name, part in agent.declared_parts().items():
+    trainer, state = trained_run(tmp_path / "out")
+    assert trainer.loop.env_steps == state.training["loop"]["env_steps"] > 0
+    for name, part in trainer.agent.levels[0].declared_parts().items():
         for key, value in part.state_dict().items():
             if isinstance(value, torch.Tensor):
                 assert torch.equal(value, state.training["levels"][0]["parts"][name][key]), (name, key)
     # The inspection scripts' loader gives the same agent and refuses, in one line with exit 2, a run of
     # another depth and a directory without a checkpoint.
     monkeypatch.setattr(sys, "argv", ["inspect", str(tmp_path / "out")])
-    inspected, _, args = inspected_agent(argparse.ArgumentParser(), levels=1)
-    assert args.run_dir == tmp_path / "out" and inspected.parameter_digest() == agent.parameter_digest()
+    inspected, _, args = inspected_run(argparse.ArgumentParser(), levels=1)
+    assert args.run_dir == tmp_path / "out" and inspected.parameter_digest() == trainer.parameter_digest()
     for argv, levels, message in (
         (tmp_path / "out", 2, f"{tmp_path / 'out'} holds an agent of 1 level(s); this needs 2"),
         (tmp_path, 1, f"no checkpoint.pt in {tmp_path}; pass the directory of a run that wrote one"),
     ):
         monkeypatch.setattr(sys, "argv", ["inspect", str(argv)])
         with pytest.raises(SystemExit) as refused:
-            inspected_agent(argparse.ArgumentParser(), levels=levels)
+            inspected_run(argparse.ArgumentParser(), levels=levels)
         assert refused.value.code == 2
         assert capsys.readouterr().err.strip().splitlines()[-1].endswith(message)
 

@@ -13,7 +13,7 @@ from mlflow.tracking import MlflowClient
 
 import ideas
 from ideas.hyperparameters import ConfigError
-from ideas.runner import trained_agent
+from ideas.runner import trained_run
 from tests.conftest import TINY, run_train, tracking_uri
 
 LEVELS = ("hierarchy.levels=2", "hierarchy.time_scales=[5]")
@@ -39,8 +39,8 @@ def two_level_run(tmp_path_factory):
 
 def trainer_actions(run_dir, seed):
     """The actions of the trainer's own deterministic test policy (its final checkpoint) over one episode."""
-    agent, _ = trained_agent(run_dir)
-    env, policy = agent.envs.test, agent.test_policy()
+    trainer, _ = trained_run(run_dir)
+    env, policy = trainer.envs.test, trainer.test_policy()
     obs, _ = env.reset(seed=seed)
     actions, observations = [], []
     for _ in range(env.spec.max_episode_steps):

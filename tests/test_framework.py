@@ -15,8 +15,8 @@ from mlflow.tracking import MlflowClient
 
 from ideas.checkpoint import TrainingCheckpoint
 from ideas.framework import uses_bf16
-from ideas.runner import trained_agent
-from tests.conftest import ROOT, TINY, TRAIN, experiment_id, make_agent, run_train, tracking_uri
+from ideas.runner import trained_run
+from tests.conftest import ROOT, TINY, TRAIN, experiment_id, make_level, make_trainer, run_train, tracking_uri
 
 TIMING = ("time/steps_per_s", "time/eval_seconds", "time/train_seconds")
 
@@ -26,22 +26,22 @@ def without_timing(history):
 
 
 def test_same_seed_gives_identical_metrics_and_other_seeds_differ():
-    first = without_timing(make_agent(*TINY, "seed=3").learn())
-    second = without_timing(make_agent(*TINY, "seed=3").learn())
-    other = without_timing(make_agent(*TINY, "seed=4").learn())
+    first = without_timing(make_trainer(*TINY, "seed=3").learn())
+    second = without_timing(make_trainer(*TINY, "seed=3").learn())
+    other = without_timing(make_trainer(*TINY, "seed=4").learn())
     assert first == second
     assert first != other
 
 
 def test_early_stopping_ends_the_run_once_the_threshold_is_reached():
-    agent = make_agent(*TINY, "n_epochs=5", "early_stop.success_rate=0.0", "early_stop.patience=2")
-    history = agent.learn()
+    trainer = make_trainer(*TINY, "n_epochs=5", "early_stop.success_rate=0.0", "early_stop.patience=2")
+    history = trainer.learn()
     assert len(history) == 2
 
 
 def test_policy_actions_map_onto_an_asymmetric_action_box():
     space = dataclasses.replace(
-        make_agent(*TINY).space, action_low=np.array([-2.0, 0.0, 1.0, -1.0]), action_high=np.array([0.0, 4.0, 3.0, 1.0])
+        make_level(*TINY).space, action_low=np.array([-2.0, 0.0, 1.0, -1.0]), action_high=np.array([0.0, 4.0, 3.0, 1.0])
     )
     policy = np.array([[-1.0, -1.0, -1.0, -1.0], [1.0, 1.0, 1.0, 1.0], [0.0, 0.5, -0.5, 0.25]])
     mapped = np.stack([space.to_box(a) for a in policy])
@@ -51,27 +51,27 @@ def test_policy_actions_map_onto_an_asymmetric_action_box():
 
 
 def test_random_eps_mixes_uniform_actions_into_the_rollouts():
-    agent = make_agent(*TINY, "algorithm.random_eps=1.0")
+    trainer = make_trainer(*TINY, "algorithm.random_eps=1.0")
     with torch.no_grad():
-        for p in agent.actor.parameters():
+        for p in trainer.agent.levels[0].actor.parameters():
             p.zero_()  # the policy's mean is 0 with std 1: samples cluster near 0 after tanh
-    actions = np.concatenate([agent.collect_episode().attempts[0][0].actions for _ in range(4)])
+    actions = np.concatenate([trainer.collect_episode().attempts[0][0].actions for _ in range(4)])
     # uniform on [-1, 1]: a quarter of the mass beyond ±0.75, where tanh(N(0, 1)) puts under 6 %
     assert 0.2 < np.mean(np.abs(actions) > 0.75) < 0.3
 
 
 def test_training_throughput_excludes_evaluation_time(monkeypatch):
-    agent = make_agent(*TINY, "n_epochs=1")
-    evaluate = agent.evaluate
+    trainer = make_trainer(*TINY, "n_epochs=1")
+    evaluate = trainer.evaluate
     pause = 2.0
 
     def slow_evaluation():
         time.sleep(pause)
         return evaluate()
 
-    monkeypatch.setattr(agent, "evaluate", slow_evaluation)
+    monkeypatch.setattr(trainer, "evaluate", slow_evaluation)
     start = time.perf_counter()
-    (metrics,) = agent.learn()
+    (metrics,) = trainer.learn()
     elapsed = time.perf_counter() - start
     assert metrics["time/eval_seconds"] >= pause
     # Excluded, the rate's clock runs at most elapsed - pause; counted, it would run at least elapsed minus the
@@ -80,16 +80,16 @@ def test_training_throughput_excludes_evaluation_time(monkeypatch):
 
 
 def test_train_seconds_add_up_the_epochs_training_time_without_evaluation(monkeypatch):
-    agent = make_agent(*TINY, "n_epochs=3")
-    evaluate = agent.evaluate
+    trainer = make_trainer(*TINY, "n_epochs=3")
+    evaluate = trainer.evaluate
 
     def slow_evaluation():
         time.sleep(1.0)
         return evaluate()
 
-    monkeypatch.setattr(agent, "evaluate", slow_evaluation)
+    monkeypatch.setattr(trainer, "evaluate", slow_evaluation)
     start = time.perf_counter()
-    history = agent.learn()
+    history = trainer.learn()
     elapsed = time.perf_counter() - start
     steps = [0.0] + [m["time/env_steps"] for m in history]
     per_epoch = [b - a for a, b in itertools.pairwise(steps)]
@@ -99,11 +99,11 @@ def test_train_seconds_add_up_the_epochs_training_time_without_evaluation(monkey
 
 
 def test_train_seconds_continue_from_a_checkpoint_written_before_the_metric():
-    first = make_agent(*TINY, "n_epochs=1")
+    first = make_trainer(*TINY, "n_epochs=1")
     (done,) = first.learn()
     state = first.training_state(include_buffer=True)
     del state["loop"]["history"][0]["time/train_seconds"]  # a checkpoint of the code before the metric existed
-    resumed = make_agent(*TINY, "n_epochs=2")
+    resumed = make_trainer(*TINY, "n_epochs=2")
     resumed.load_training_state(state)
     _, second = resumed.learn()
     before = done["time/env_steps"] / done["time/steps_per_s"]
@@ -148,27 +148,24 @@ WITHOUT_PRECISION = tuple(o for o in TINY if not o.startswith("precision="))
 
 def test_precision_auto_follows_the_cpu_and_fp32_never_autocasts():
     assert uses_bf16("auto", torch.device("cpu")) is NATIVE_BF16
-    assert make_agent(*TINY).bf16 is False
+    assert make_level(*TINY).bf16 is False
 
 
 @pytest.mark.skipif(not NATIVE_BF16, reason="this CPU has no native bf16 (AVX-512 BF16); bf16 is not used here")
 def test_bf16_updates_run_bf16_matmuls_with_fp32_heads_and_learn():
-    agent = make_agent(*WITHOUT_PRECISION, "precision=bf16")
-    assert agent.bf16
-    batch = sac_like_batch(agent)
+    trainer = make_trainer(*WITHOUT_PRECISION, "precision=bf16")
+    level = trainer.agent.levels[0]
+    assert level.bf16
+    trainer.agent.remember(trainer.collect_episode())
+    batch = level.sample_batch()
     with torch.autocast("cpu", dtype=torch.bfloat16):
-        hidden = agent.critics.layers[0](torch.cat([batch.inputs, batch.actions], -1))
-        q = agent.critics(batch.inputs, batch.actions)
-        actions, log_prob = agent.actor(batch.inputs)
+        hidden = level.critics.layers[0](torch.cat([batch.inputs, batch.actions], -1))
+        q = level.critics(batch.inputs, batch.actions)
+        actions, log_prob = level.actor(batch.inputs)
     assert hidden.dtype == torch.bfloat16
     assert q.dtype == log_prob.dtype == actions.dtype == torch.float32
-    history = agent.learn()
+    history = trainer.learn()
     assert all(np.isfinite(m["train/critic_loss"]) for m in history)
-
-
-def sac_like_batch(agent):
-    agent.remember(agent.collect_episode())
-    return agent.sample_batch()
 
 
 NEEDS_CUDA = pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA device")
@@ -194,7 +191,7 @@ def test_training_runs_end_to_end_and_resumes_on_its_device(tmp_path, device, al
     assert run.info.status == "FINISHED"
     losses = client.get_metric_history(run.info.run_id, "train/critic_loss")
     assert len(losses) == 3 and all(np.isfinite(m.value) for m in losses)
-    agent, _ = trained_agent(tmp_path / "out")
-    for name, part in agent.declared_parts().items():
+    trainer, _ = trained_run(tmp_path / "out")
+    for name, part in trainer.agent.levels[0].declared_parts().items():
         tensors = [t for t in part.state_dict().values() if isinstance(t, torch.Tensor) and t.is_floating_point()]
         assert all(t.device.type == device for t in tensors), name

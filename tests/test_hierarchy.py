@@ -13,25 +13,25 @@ import torch
 
 from ideas.algorithms.sac import SAC, SACHyperparameters
 from ideas.framework import Framework
-from ideas.hierarchy import build_levels
 from ideas.hierarchy_settings import HierarchySettings
 from ideas.hyperparameters import ConfigError, parse
 from ideas.settings import RunSettings
+from ideas.trainer import Trainer, build_trainer
 from tests import point_line
-from tests.conftest import TINY, compose_spec, make_agent
+from tests.conftest import TINY, compose_spec, make_trainer
 
 RUN = {"n_epochs": 2, "epoch_steps": 8, "eval_episodes": 1, "precision": "fp32", "seed": 3}
 
 
-def point_agent(test_rate: float = 0.0, her_k: int = 0, run: dict | None = None, **settings) -> Framework:
+def point_agent(test_rate: float = 0.0, her_k: int = 0, run: dict | None = None, **settings) -> Trainer:
     """Two levels on the point line: the bottom gets H = 2 steps per subgoal, the top 4 / 2 = 2 subgoals."""
     hp = parse(SACHyperparameters, {"hidden": (8,), "batch_size": 4, "her_k": her_k, "buffer_size": 64}, "algorithm")
     hierarchy = HierarchySettings(2, (2,), test_rate, settings.get("noise", 0.0), settings.get("offset", ()))
-    return build_levels(SAC, point_line.make, [hp, hp], parse(RunSettings, run or RUN, ""), hierarchy)
+    return build_trainer(SAC, point_line.make, [hp, hp], parse(RunSettings, run or RUN, ""), hierarchy)
 
 
 def windowed_agent(windows: int, offset: tuple[float, ...] = (), run: dict | None = None,
-                   test_rate: float = 0.3) -> Framework:
+                   test_rate: float = 0.3) -> Trainer:
     """Two levels on a point line of 12 steps: the bottom gets H = 3 steps per subgoal, the top 4 subgoals, and
     the top keeps ``windows`` hindsight windows per attempt."""
     hp = parse(SACHyperparameters, {"hidden": (8,), "batch_size": 4, "her_k": 0, "buffer_size": 96}, "algorithm")
@@ -42,7 +42,7 @@ def windowed_agent(windows: int, offset: tuple[float, ...] = (), run: dict | Non
         return gym.make(point_line.ID, max_episode_steps=12)
 
     run_settings = parse(RunSettings, (run or RUN) | {"epoch_steps": 24}, "")
-    return build_levels(SAC, make, [hp, hp], run_settings, hierarchy)
+    return build_trainer(SAC, make, [hp, hp], run_settings, hierarchy)
 
 
 def script(level: Framework, explore: float, greedy: float) -> None:
@@ -51,16 +51,16 @@ def script(level: Framework, explore: float, greedy: float) -> None:
     level.policy_action = lambda obs, goal, deterministic: np.array([greedy if deterministic else explore], np.float32)
 
 
-def attempts(agent: Framework, level: int) -> list:
-    return agent.collect_episode().attempts[level]
+def attempts(trainer: Trainer, level: int) -> list:
+    return trainer.collect_episode().attempts[level]
 
 
 def test_a_missed_subgoal_is_replaced_by_the_one_reached_in_the_upper_levels_transitions():
-    agent = point_agent()
-    bottom, top = agent.levels
+    trainer = point_agent()
+    bottom, top = trainer.agent.levels
     script(bottom, explore=1.0, greedy=1.0)  # +0.1 per step: 0.2 after each attempt of two steps
     script(top, explore=0.5, greedy=0.5)  # proposes x = 0.5 every time: never reached
-    record = agent.collect_episode()
+    record = trainer.collect_episode()
     (upper,) = record.attempts[1]
     np.testing.assert_allclose(upper.observations[:, 0], [0.0, 0.2, 0.4], atol=1e-6)
     np.testing.assert_allclose(upper.actions[:, 0], [0.2, 0.4], atol=1e-6)  # hindsight: what was reached
@@ -73,21 +73,21 @@ def test_a_missed_subgoal_is_replaced_by_the_one_reached_in_the_upper_levels_tra
 
 
 def test_a_reached_subgoal_stays_the_upper_levels_action():
-    agent = point_agent()
-    bottom, top = agent.levels
+    trainer = point_agent()
+    bottom, top = trainer.agent.levels
     script(bottom, explore=1.0, greedy=1.0)
     script(top, explore=0.2, greedy=0.2)  # x = 0.2: reached by the first attempt, overshot by the second
-    record = agent.collect_episode()
+    record = trainer.collect_episode()
     np.testing.assert_allclose(record.attempts[1][0].actions[:, 0], [0.2, 0.4], atol=1e-6)
     assert record.subgoal_counts == {"level1/subgoals": 2.0, "level1/reached": 1.0}
 
 
 def test_relative_subgoals_are_offsets_from_where_they_are_proposed_and_hindsight_inverts_them():
-    agent = point_agent(offset=(0.3,))
-    bottom, top = agent.levels
+    trainer = point_agent(offset=(0.3,))
+    bottom, top = trainer.agent.levels
     script(bottom, explore=1.0, greedy=1.0)  # 0.2 further after each attempt of two steps
     script(top, explore=1 / 3, greedy=1 / 3)  # a third of the offset ahead: x + 0.1, overshot by the bottom's 0.2
-    record = agent.collect_episode()
+    record = trainer.collect_episode()
     first, second = record.attempts[0]
     np.testing.assert_allclose(first.desired_goals[:, 0], [0.1, 0.1], atol=1e-6)
     np.testing.assert_allclose(second.desired_goals[:, 0], [0.3, 0.3], atol=1e-6)
@@ -96,7 +96,7 @@ def test_relative_subgoals_are_offsets_from_where_they_are_proposed_and_hindsigh
 
 
 def test_a_relative_subgoal_stays_in_the_goal_box_and_a_far_hindsight_action_is_clipped():
-    space = point_agent(offset=(0.3,)).space
+    space = point_agent(offset=(0.3,)).agent.levels[1].space
     np.testing.assert_allclose(space.subgoal(np.array([1.0]), np.array([0.9])), [1.0])  # 1.2 clipped to the box
     np.testing.assert_allclose(space.subgoal(np.array([-0.5]), np.array([0.9])), [0.75])
     np.testing.assert_allclose(space.subgoal_action(np.array([0.0]), np.array([0.9])), [-1.0])  # 0.9 away, 0.3 max
@@ -104,11 +104,11 @@ def test_a_relative_subgoal_stays_in_the_goal_box_and_a_far_hindsight_action_is_
 
 
 def test_the_test_policy_proposes_relative_subgoals_from_where_each_one_starts():
-    agent = point_agent(offset=(0.3,))
-    bottom, top = agent.levels
+    trainer = point_agent(offset=(0.3,))
+    bottom, top = trainer.agent.levels
     script(bottom, explore=1.0, greedy=1.0)
     script(top, explore=0.5, greedy=0.5)
-    policy = agent.test_policy()
+    policy = trainer.test_policy()
     env = point_line.make()
     obs, _ = env.reset()
     proposed = []
@@ -120,11 +120,11 @@ def test_the_test_policy_proposes_relative_subgoals_from_where_each_one_starts()
 
 
 def test_hindsight_windows_cut_the_attempt_into_subgoals_from_later_start_steps():
-    agent = windowed_agent(windows=2)
-    bottom, top = agent.levels
+    trainer = windowed_agent(windows=2)
+    bottom, top = trainer.agent.levels
     script(bottom, explore=0.5, greedy=0.5)  # +0.05 per step: x_t = 0.05·t
     script(top, explore=0.9, greedy=0.9)  # never reached: the hindsight actions are what was reached
-    record = agent.collect_episode()
+    record = trainer.collect_episode()
     (attempt,) = record.attempts[1]
     np.testing.assert_allclose(attempt.actions[:, 0], [0.15, 0.3, 0.45, 0.6], atol=1e-6)
     first, second = record.windows[1]  # start steps 1 and 2 of every subgoal of 3 steps
@@ -137,20 +137,20 @@ def test_hindsight_windows_cut_the_attempt_into_subgoals_from_later_start_steps(
 
 
 def test_relative_hindsight_windows_are_offsets_from_each_window_step():
-    agent = windowed_agent(windows=1, offset=(0.3,))
-    bottom, top = agent.levels
+    trainer = windowed_agent(windows=1, offset=(0.3,))
+    bottom, top = trainer.agent.levels
     script(bottom, explore=0.5, greedy=0.5)
     script(top, explore=1.0, greedy=1.0)
-    (window,) = agent.collect_episode().windows[1]  # start step ⌊3/2⌋ = 1
+    (window,) = trainer.collect_episode().windows[1]  # start step ⌊3/2⌋ = 1
     np.testing.assert_allclose(window.actions[:, 0], [0.5, 0.5, 0.5], atol=1e-6)  # 0.15 reached of 0.3
 
 
 def test_hindsight_windows_leave_the_penalties_share_of_a_batch_as_without_them():
-    agent = windowed_agent(windows=2, test_rate=1.0)
-    bottom, top = agent.levels
+    trainer = windowed_agent(windows=2, test_rate=1.0)
+    bottom, top = trainer.agent.levels
     script(bottom, explore=1.0, greedy=0.5)
     script(top, explore=0.9, greedy=0.9)  # never reached: 4 penalties beside 4 proposed and 6 window transitions
-    agent.remember(agent.collect_episode())
+    trainer.agent.remember(trainer.collect_episode())
     assert top.replay.buffer.n_transitions == 10 and top.replay.penalties.count == 4
     penalised = top.replay.sample(4000).discounts == 0.0
     assert 0.45 < float(penalised.float().mean()) < 0.55  # 4 of 4 + 4, as with no windows
@@ -159,13 +159,13 @@ def test_hindsight_windows_leave_the_penalties_share_of_a_batch_as_without_them(
 def test_hindsight_windows_are_replayed_but_leave_every_levels_update_count_as_hacs():
     counts = []
     for windows in (0, 2):
-        agent = windowed_agent(windows)
+        trainer = windowed_agent(windows)
         updates = {0: 0, 1: 0}
-        for level in agent.levels:
+        for level in trainer.agent.levels:
             level.train = _counting(level.train, updates, level.space.index)
-        agent.learn()
+        trainer.learn()
         counts.append(updates)
-        assert agent.levels[1].replay.buffer.n_transitions == 4 * (4 + 3 * windows)  # 4 episodes of 12 steps
+        assert trainer.agent.levels[1].replay.buffer.n_transitions == 4 * (4 + 3 * windows)  # 4 episodes of 12 steps
     assert counts[0] == counts[1] and counts[0][1] > 0
 
 
@@ -178,11 +178,11 @@ def _counting(train, updates: dict[int, int], index: int):
 
 
 def test_subgoal_testing_acts_without_noise_below_and_penalises_a_miss_with_minus_h_and_no_bootstrap():
-    agent = point_agent(test_rate=1.0)
-    bottom, top = agent.levels
+    trainer = point_agent(test_rate=1.0)
+    bottom, top = trainer.agent.levels
     script(bottom, explore=1.0, greedy=0.5)  # under test the bottom acts greedily: +0.05 per step
     script(top, explore=0.5, greedy=0.5)
-    record = agent.collect_episode()
+    record = trainer.collect_episode()
     np.testing.assert_allclose(record.attempts[0][0].actions[:, 0], [0.5, 0.5])  # no exploration under test
     np.testing.assert_allclose(record.attempts[1][0].actions[:, 0], [0.1, 0.2], atol=1e-6)
     assert record.subgoal_counts == {"level1/subgoals": 2.0, "level1/tested": 2.0, "level1/penalties": 2.0}
@@ -195,11 +195,11 @@ def test_subgoal_testing_acts_without_noise_below_and_penalises_a_miss_with_minu
 
 
 def test_penalties_are_replayed_with_reward_minus_h_and_discount_zero_in_proportion():
-    agent = point_agent(test_rate=1.0)
-    bottom, top = agent.levels
+    trainer = point_agent(test_rate=1.0)
+    bottom, top = trainer.agent.levels
     script(bottom, explore=1.0, greedy=0.5)
     script(top, explore=0.5, greedy=0.5)
-    agent.remember(agent.collect_episode())
+    trainer.agent.remember(trainer.collect_episode())
     batch = top.replay.sample(4000)
     penalised = batch.discounts == 0.0
     assert torch.all(batch.rewards[penalised] == -2.0)  # -H with H = the top level's 2 actions per episode
@@ -209,11 +209,11 @@ def test_penalties_are_replayed_with_reward_minus_h_and_discount_zero_in_proport
 
 
 def test_every_level_relabels_its_goals_with_what_it_achieved_later():
-    agent = point_agent(her_k=1000)
-    bottom, top = agent.levels
+    trainer = point_agent(her_k=1000)
+    bottom, top = trainer.agent.levels
     script(bottom, explore=1.0, greedy=1.0)
     script(top, explore=0.5, greedy=0.5)
-    agent.remember(agent.collect_episode())
+    trainer.agent.remember(trainer.collect_episode())
     t = top.replay.buffer.sample(2000)
     # the attempts' boundaries, or the env's goal
     assert {round(float(g), 4) for g in t.goals[:, 0]} <= {0.2, 0.4, 0.8}
@@ -225,18 +225,18 @@ def test_every_level_relabels_its_goals_with_what_it_achieved_later():
 
 
 def test_every_level_reads_the_one_loop_position_also_after_a_resume():
-    agent = point_agent()
-    bottom, top = agent.levels
+    trainer = point_agent()
+    bottom, top = trainer.agent.levels
     assert bottom.loop is top.loop
     trained = point_agent(run=RUN | {"n_epochs": 1})
     trained.learn()
-    agent.load_training_state(trained.training_state(include_buffer=False))
+    trainer.load_training_state(trained.training_state(include_buffer=False))
     assert bottom.loop is top.loop and bottom.loop.epoch == 1
 
 
 def test_every_level_of_a_hierarchy_bounds_its_target_to_minus_h_zero():
-    agent = point_agent()
-    bottom, top = agent.levels
+    trainer = point_agent()
+    bottom, top = trainer.agent.levels
     assert bottom.return_range() == top.return_range() == (-2.0, 0.0)
     assert not top.hp.clip_target  # bounded anyway
     clipped = top.clip_to_return_range(torch.tensor([-5.0, -1.0, 3.0]))
@@ -244,8 +244,8 @@ def test_every_level_of_a_hierarchy_bounds_its_target_to_minus_h_zero():
 
 
 def test_a_two_level_agent_updates_every_level_and_logs_per_level_metrics():
-    agent = point_agent(test_rate=0.3, noise=0.1)
-    history = agent.learn()
+    trainer = point_agent(test_rate=0.3, noise=0.1)
+    history = trainer.learn()
     metrics = history[-1]
     for key in ("level0/critic_loss", "level1/critic_loss", "level1/subgoal_success_rate", "test/success_rate"):
         assert np.isfinite(metrics[key]), key
@@ -278,10 +278,11 @@ def test_an_agent_with_hindsight_windows_resumed_from_its_training_state_continu
 
 
 def test_a_flat_agent_is_one_level_acting_for_the_whole_episode():
-    agent = make_agent(*TINY)
-    assert agent.levels == [agent] and agent.space.horizon == agent.envs.episode_steps == 50
-    assert agent.replay.penalties is None
-    assert {k for k in agent.learn()[-1] if k.startswith("level")} == set()
+    trainer = make_trainer(*TINY)
+    (level,) = trainer.agent.levels
+    assert level.space.horizon == trainer.envs.episode_steps == 50 and not trainer.agent.in_hierarchy
+    assert level.replay.penalties is None
+    assert {k for k in trainer.learn()[-1] if k.startswith("level")} == set()
     assert not any(k.startswith("hierarchy.") for k in compose_spec(*TINY).params(1))
 
 
@@ -289,14 +290,14 @@ def test_a_flat_agents_episode_is_the_plain_goal_env_loop():
     """levels=1 collects exactly what a flat HER agent's loop collects: reset with the worker's seed, then T
     exploring actions for the env's own goal, mapped onto the env's action box."""
     overrides = (*TINY, "algorithm.random_eps=0.3", "seed=5")
-    record = make_agent(*overrides).collect_episode()
-    agent = make_agent(*overrides)
-    env = agent.envs.train
+    record = make_trainer(*overrides).collect_episode()
+    trainer = make_trainer(*overrides)
+    env, level = trainer.envs.train, trainer.agent.levels[0]
     obs, _ = env.reset(seed=5)
     observations, actions = [obs["observation"]], []
     for _ in range(env.spec.max_episode_steps):
-        actions.append(agent.exploration_action(obs["observation"], obs["desired_goal"]))
-        obs, *_ = env.step(agent.space.to_box(actions[-1]))
+        actions.append(level.exploration_action(obs["observation"], obs["desired_goal"]))
+        obs, *_ = env.step(level.space.to_box(actions[-1]))
         observations.append(obs["observation"])
     (episode,) = record.attempts[0]
     np.testing.assert_array_equal(episode.actions, np.asarray(actions, np.float32))

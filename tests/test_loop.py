@@ -4,14 +4,14 @@ import pytest
 import torch
 
 from ideas.loop import LoopObserver, LoopState
-from tests.conftest import TINY, make_agent
+from tests.conftest import TINY, make_trainer
 
 
 class Recorder(LoopObserver):
-    """Records the events in order; asks the agent to stop after ``stop_after`` episodes."""
+    """Records the events in order; asks the trainer to stop after ``stop_after`` episodes."""
 
-    def __init__(self, agent=None, stop_after=None):
-        self.events, self.agent, self.stop_after = [], agent, stop_after
+    def __init__(self, trainer=None, stop_after=None):
+        self.events, self.trainer, self.stop_after = [], trainer, stop_after
 
     def started(self, loop):
         self.events.append(("started", loop.env_steps))
@@ -19,7 +19,7 @@ class Recorder(LoopObserver):
     def episode_done(self, loop, env_steps):
         self.events.append(("episode", env_steps))
         if self.stop_after is not None and sum(e[0] == "episode" for e in self.events) == self.stop_after:
-            self.agent.stop_requested = True
+            self.trainer.stop_requested = True
 
     def epoch_done(self, loop, metrics):
         self.events.append(("epoch", loop.epoch, metrics is loop.history[-1]))
@@ -29,30 +29,31 @@ class Recorder(LoopObserver):
 
 
 def test_every_episode_and_epoch_is_reported_in_order():
-    agent = make_agent(*TINY)  # 2 epochs of one 50-step episode each
+    trainer = make_trainer(*TINY)  # 2 epochs of one 50-step episode each
     recorder = Recorder()
-    history = agent.learn(recorder)
+    history = trainer.learn(recorder)
     assert recorder.events == [("started", 0), ("episode", 50), ("epoch", 1, True), ("episode", 50), ("epoch", 2, True)]
-    assert history == agent.loop.history and agent.loop.env_steps == 100
+    assert history == trainer.loop.history and trainer.loop.env_steps == 100
 
 
 def test_a_requested_stop_is_reported_before_the_interrupt_and_keeps_the_loop_position():
-    agent = make_agent(*TINY, "epoch_steps=100")  # two episodes per epoch
-    recorder = Recorder(agent, stop_after=3)
+    trainer = make_trainer(*TINY, "epoch_steps=100")  # two episodes per epoch
+    recorder = Recorder(trainer, stop_after=3)
     with pytest.raises(KeyboardInterrupt):
-        agent.learn(recorder)
+        trainer.learn(recorder)
     assert recorder.events[-1] == ("stopping", 1)
-    assert (agent.loop.epoch, agent.loop.episode_in_epoch, agent.loop.env_steps) == (1, 1, 150)
+    assert (trainer.loop.epoch, trainer.loop.episode_in_epoch, trainer.loop.env_steps) == (1, 1, 150)
 
 
 def test_the_loop_state_round_trips_and_a_plugin_attribute_cannot_clobber_it():
-    agent = make_agent(*TINY)
-    agent.epoch, agent.history = 99, "a plugin's own"  # names the loop once used as attributes
-    agent.learn()
-    state = agent.training_state(include_buffer=False)["loop"]
+    trainer = make_trainer(*TINY)
+    level = trainer.agent.levels[0]
+    level.epoch, level.history = 99, "a plugin's own"  # names the loop once used as attributes
+    trainer.learn()
+    state = trainer.training_state(include_buffer=False)["loop"]
     assert (state["epoch"], len(state["history"])) == (2, 2)
     restored = LoopState.from_state_dict(state)
-    assert restored == agent.loop and restored.history is not agent.loop.history
+    assert restored == trainer.loop and restored.history is not trainer.loop.history
     del state["streak"]
     with pytest.raises(KeyError):
         LoopState.from_state_dict(state)

@@ -11,7 +11,7 @@ from ideas.her import HerReplayBuffer
 from ideas.hyperparameters import ConfigError
 from ideas.memory_budget import check_memory, estimate, mlp_parameters, network_bytes, replay_bytes
 from ideas.networks import CriticEnsemble, SquashedGaussianActor
-from ideas.runner import build_agent
+from ideas.runner import trainer_for
 from tests.conftest import compose_spec, run_train
 
 GIB = 2**30
@@ -118,9 +118,9 @@ def test_the_command_line_refuses_in_one_line_and_leaves_nothing(tmp_path):
 def test_a_hierarchys_estimate_is_what_every_level_allocates():
     levels = ("hierarchy.levels=2", "hierarchy.time_scales=[10]", "algorithm.buffer_size=1000", "algorithm.hidden=[8]")
     spec = compose_spec(*levels)
-    agent = build_agent(spec)
+    trainer = trainer_for(spec)
     allocated = 0
-    for level in agent.levels:
+    for level in trainer.agent.levels:
         replay = level.replay
         allocated += replay.buffer.nbytes + replay.buffer.energy.nbytes + replay.buffer.lengths.nbytes
         if replay.penalties is not None:

@@ -12,7 +12,7 @@ import torch
 from mlflow.tracking import MlflowClient
 
 from ideas.algorithms.sac import SAC
-from tests.conftest import ROOT, TINY, TRAIN, experiment_id, make_agent, tracking_uri
+from tests.conftest import ROOT, TINY, TRAIN, experiment_id, make_level, tracking_uri
 
 DOC = ROOT / "docs" / "adding_an_algorithm.md"
 
@@ -90,7 +90,7 @@ def test_documented_ddpg_plugin_trains_with_its_own_networks_and_noise(tmp_path)
 def test_ddpg_acts_deterministically_with_its_actor_and_explores_around_it(tmp_path, monkeypatch):
     write_doc_files(tmp_path)
     monkeypatch.syspath_prepend(str(tmp_path))
-    agent = make_agent("algorithm=ddpg", f"hydra.searchpath=[file://{tmp_path / 'my_conf'}]", "algorithm.hidden=[16]")
+    agent = make_level("algorithm=ddpg", f"hydra.searchpath=[file://{tmp_path / 'my_conf'}]", "algorithm.hidden=[16]")
     assert set(agent.modules()) == {"actor", "critics", "target_critics", "target_actor"}
     assert set(agent.optimizers()) == {"actor_optimizer", "critic_optimizer"}
     inputs = torch.randn(256, agent.input_dim)
@@ -115,7 +115,7 @@ def test_a_plugin_may_redefine_train_act_and_its_parents_own_methods():
 
 
 def test_declared_estimators_are_built_on_the_instance_and_checkpointed():
-    agent = make_agent("algorithm=variance_sac", "algorithm.var_momentum=0.5", "algorithm.hidden=[16]")
+    agent = make_level("algorithm=variance_sac", "algorithm.var_momentum=0.5", "algorithm.hidden=[16]")
     assert agent.estimators() == {"variance_range": agent.variance_range}
     assert agent.variance_range.momentum == 0.5
     assert "variance_range" in agent.declared_parts()

@@ -5,7 +5,7 @@ import ctypes.util
 import pytest
 from mlflow.tracking import MlflowClient
 
-from ideas.runner import build_agent, write_artifacts
+from ideas.runner import trainer_for, write_artifacts
 from ideas.tracking import NullTracker
 from tests.conftest import TINY, compose_spec, experiment_id, run_train, tracking_uri
 
@@ -24,8 +24,8 @@ def test_a_two_level_agents_video_draws_its_subgoals(tmp_path, headless_gl):
     from ideas.rendering import render_with_subgoals
 
     spec = compose_spec(*TINY, "hierarchy.levels=2", "hierarchy.time_scales=[5]")
-    agent = build_agent(spec)
-    policy = agent.test_policy()
+    trainer = trainer_for(spec)
+    policy = trainer.test_policy()
     env = make_env(spec.env_name, spec.env_params, render_mode="rgb_array")
     obs, _ = env.reset(seed=0)
     env.render()
@@ -70,15 +70,15 @@ class RecordingTracker(NullTracker):
 
 def test_a_failing_video_keeps_the_other_artifacts(tmp_path, monkeypatch, capsys):
     spec = compose_spec(*TINY, "n_epochs=1", "video=true")
-    agent = build_agent(spec)
-    history = agent.learn()
+    trainer = trainer_for(spec)
+    history = trainer.learn()
 
     def broken_recording(*args):
         raise RuntimeError("the GL context went away")
 
     monkeypatch.setattr("ideas.runner.record_video", broken_recording)
     tracker = RecordingTracker()
-    write_artifacts(agent, spec, history, "seed: 1\n", tmp_path, tracker)
+    write_artifacts(trainer, spec, history, "seed: 1\n", tmp_path, tracker)
     assert tracker.artifacts == ["config.yaml", "policy.pt", "learning_curve.png"]
     assert tracker.tags["ideas.video_error"] == "the GL context went away"
     assert "warning: video=true: recording the test episode failed" in capsys.readouterr().err

@@ -6,7 +6,7 @@ import pytest
 import torch
 
 from ideas.algorithms.variance_sac import VarianceRange
-from tests.conftest import make_agent
+from tests.conftest import make_level, make_trainer
 
 REWARDS = torch.tensor([-1.0, 0.0, -1.0])
 NEXT_Q = torch.tensor([[-1.0, -2.0, 0.0], [-3.0, -2.0, 0.0], [-2.0, -2.0, 3.0]])  # (N=3, B=3)
@@ -17,7 +17,7 @@ DISCOUNTS = torch.full((3,), GAMMA)  # one-step transitions: γ for every sample
 
 
 def vsac(*overrides):
-    agent = make_agent("algorithm=variance_sac", "algorithm.hidden=[16,16]", *overrides)
+    agent = make_level("algorithm=variance_sac", "algorithm.hidden=[16,16]", *overrides)
     with torch.no_grad():
         agent.temperature.log_alpha.fill_(math.log(ALPHA))
     return agent
@@ -111,9 +111,7 @@ def test_lambda_zero_eq10_is_the_sac_target():
 @pytest.mark.parametrize("target", ["eq10", "eq11"])
 def test_curiosity_spreads_over_its_range_during_a_real_run(tiny, target):
     """S must carry information: over 40 updates of a short run it is neither stuck at 0 nor at 1."""
-    agent = make_agent("algorithm=variance_sac", *tiny, f"algorithm.target={target}")
-    for _ in range(4):
-        agent.remember(agent.collect_episode())
+    agent = make_level("algorithm=variance_sac", *tiny, f"algorithm.target={target}", episodes=4)
     normalise, seen = agent.variance_range.normalise, []
 
     def recording(variance):
@@ -132,8 +130,8 @@ def test_curiosity_spreads_over_its_range_during_a_real_run(tiny, target):
 
 def test_lambda_zero_reproduces_sac_metrics_exactly(tiny):
     shared = (*tiny, "algorithm.n_critics=4", "seed=7")
-    sac = make_agent("algorithm=sac", *shared).learn()
-    curious = make_agent("algorithm=variance_sac", "algorithm.lam=0.0", "algorithm.target=eq10", *shared).learn()
+    sac = make_trainer("algorithm=sac", *shared).learn()
+    curious = make_trainer("algorithm=variance_sac", "algorithm.lam=0.0", "algorithm.target=eq10", *shared).learn()
     for a, b in zip(sac, curious, strict=True):
         for key, value in a.items():
             if key not in ("time/steps_per_s", "time/eval_seconds", "time/train_seconds"):

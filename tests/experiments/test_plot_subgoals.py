@@ -15,11 +15,11 @@ from tests.test_hierarchy import point_agent, script
 def test_a_trace_holds_the_path_and_each_subgoal_from_where_it_was_proposed():
     # Subgoal offsets of 0.3 · 0.5 = +0.15 from where each is proposed; the bottom moves 0.1 per step; H = 2.
     plot = load_script("experiments/plot_subgoals.py")
-    agent = point_agent(offset=(0.3,))
-    bottom, top = agent.levels
+    trainer = point_agent(offset=(0.3,))
+    bottom, top = trainer.agent.levels
     script(bottom, explore=1.0, greedy=1.0)
     script(top, explore=0.5, greedy=0.5)
-    trace = plot.play(agent, seed=5000)
+    trace = plot.play(trainer, seed=5000)
     np.testing.assert_allclose(np.concatenate(trace.path), [0.0, 0.1, 0.2, 0.3, 0.4], atol=1e-6)
     origins, subgoals = zip(*trace.proposals, strict=True)
     np.testing.assert_allclose(np.concatenate(origins), [0.0, 0.2], atol=1e-6)

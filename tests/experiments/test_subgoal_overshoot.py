@@ -13,11 +13,11 @@ from tests.test_hierarchy import script, windowed_agent
 @pytest.mark.parametrize(("offset", "factor"), [(0.1, 1.5), (0.3, 0.5)])
 def test_reach_factors_are_the_distance_walked_per_subgoal_over_the_offset(offset, factor):
     overshoot = load_script("experiments/subgoal_overshoot.py")
-    agent = windowed_agent(windows=1, offset=(offset,))
-    bottom, top = agent.levels
+    trainer = windowed_agent(windows=1, offset=(offset,))
+    bottom, top = trainer.agent.levels
     script(bottom, explore=0.5, greedy=0.5)
     script(top, explore=-1.0, greedy=-1.0)  # backwards: never reached, so every action is a hindsight one
-    record = agent.collect_episode()
+    record = trainer.collect_episode()
     for episodes in (record.attempts[1], record.windows[1]):
         factors = overshoot.reach_factors(episodes, np.array([offset]))
         np.testing.assert_allclose(factors[:, 0], factor, atol=1e-5)

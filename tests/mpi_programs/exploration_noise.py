@@ -4,14 +4,15 @@ import numpy as np
 import torch
 
 from ideas import mpi
-from tests.conftest import TINY, make_agent
+from tests.conftest import TINY, make_trainer
 
-agent = make_agent(*TINY)
-mpi.broadcast_tensors(agent.synced_tensors())
-digests = mpi.gather(agent.parameter_digest())
-inputs = torch.zeros(2000, agent.input_dim)
+trainer = make_trainer(*TINY)
+mpi.broadcast_tensors(trainer.agent.synced_tensors())
+digests = mpi.gather(trainer.parameter_digest())
+level = trainer.agent.levels[0]
+inputs = torch.zeros(2000, level.input_dim)
 with torch.no_grad():
-    actions = agent.act(inputs, deterministic=False).numpy().ravel()
+    actions = level.act(inputs, deterministic=False).numpy().ravel()
 gathered = mpi.gather(actions)
 if mpi.is_root():
     assert digests[0] == digests[1], "the ranks hold different weights"
