@@ -79,3 +79,27 @@ def build(
         modules["temperature"] = temperature
         optimizers["alpha_optimizer"] = torch.optim.Adam(temperature.parameters(), lr=hp.alpha_lr)
     return BuiltNetworks(modules, optimizers)
+
+
+def training_floats(
+    declared: ActorCriticNetworks, input_dim: int, act_dim: int, hp: ActorCriticHyperparameters, batch_size: int
+) -> int:
+    """The floats the declared networks hold while training, counted on networks built on PyTorch's meta device
+    (shapes without memory, so a layer too large for the machine is counted, not allocated): every parameter
+    once, each optimised one three more times (its gradient and Adam's two moments), and one batch's
+    activations in every layer of the optimised networks (``batch_size`` times each layer's output size).
+
+    Raises:
+        TypeError: as :func:`build`.
+    """
+    with torch.device("meta"):
+        built = build(declared, input_dim, act_dim, hp, torch.device("meta"))
+    optimised = {id(p) for opt in built.optimizers.values() for group in opt.param_groups for p in group["params"]}
+    stored = trained = outputs = 0
+    for module in built.modules.values():
+        for name, parameter in module.named_parameters():
+            stored += parameter.numel()
+            if id(parameter) in optimised:
+                trained += parameter.numel()
+                outputs += parameter.numel() if name.endswith("bias") else 0  # one bias entry per output
+    return stored + 3 * trained + batch_size * outputs

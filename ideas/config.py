@@ -100,7 +100,7 @@ def load_spec(cfg: dict[str, Any]) -> RunSpec:
     horizons = hierarchy.horizons(env_entry.horizon(env_params))
     hierarchy.check_goal_size(env_entry.sizes(env_params).goal)
     level_hps = level_hyperparameters(declared, hp, level_overrides, hierarchy.levels)
-    check_memory(run, level_hps, env_entry, env_params, horizons)
+    check_memory(run, algorithms.load(name, plugin), level_hps, env_entry, env_params, horizons)
     return RunSpec(run, name, plugin, hp, env_name, env_params, hierarchy, level_hps)
 
 

@@ -101,6 +101,12 @@ class Framework(abc.ABC):
         for name, part in (self._networks | self._optimizers | self._estimators).items():
             setattr(self, name, part)
 
+    @classmethod
+    def training_floats(cls, input_dim: int, act_dim: int, hp: ActorCriticHyperparameters, batch_size: int) -> int:
+        """The floats the plugin's declared ``Networks`` hold while training a level of these sizes, without
+        building them (:func:`~ideas.actor_critic.training_floats`): what the memory check counts."""
+        return actor_critic.training_floats(cls.Networks, input_dim, act_dim, hp, batch_size)
+
     # ----------------------------------------------------------------- plugin interface
     @abc.abstractmethod
     def train(self, batch: Batch) -> dict[str, torch.Tensor]:

@@ -1,9 +1,9 @@
 """The memory a run needs, estimated from its config before anything is allocated, against what the machine has.
 
 The estimate is a floor, not a forecast: the replay buffer's arrays exactly as ``ideas.her.HerReplayBuffer``
-allocates them, and the networks of the framework's actor-critic layout (one squashed-Gaussian actor and
-``n_critics`` critics, ``algorithm.hidden`` wide): their parameters, gradients, Adam's two moments, the target
-critics, and the activations of one batch. A run whose floor exceeds the memory the machine has available cannot
+allocates them, and the networks the plugin declares, counted by the plugin without building them
+(:meth:`~ideas.framework.Framework.training_floats`: their parameters, gradients, Adam's two moments, target
+copies and the activations of one batch). A run whose floor exceeds the memory the machine has available cannot
 finish (numpy and torch reserve memory lazily, so it would fail hours later, when the buffer fills), and is
 refused in one line.
 """
@@ -11,21 +11,21 @@ refused in one line.
 from __future__ import annotations
 
 import contextlib
-import itertools
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ideas.envs.registry import EnvEntry, SpaceSizes
 from ideas.hyperparameters import ConfigError
 from ideas.settings import RunSettings
 
+if TYPE_CHECKING:
+    from ideas.framework import Framework
+
 FLOAT32 = 4
 FLOAT64 = 8
-ACTOR_COPIES = 4  # parameters, gradients, Adam's first and second moments
-CRITIC_COPIES = 5  # the same and the target critics
 MEMINFO = Path("/proc/meminfo")
 CGROUP = Path("/sys/fs/cgroup")  # cgroup v2: a container's own limit, below the host's memory
 LOCAL_WORKER_VARS = ("OMPI_COMM_WORLD_LOCAL_SIZE", "MPI_LOCALNRANKS")  # Open MPI, MPICH: workers on this host
@@ -53,22 +53,6 @@ def replay_bytes(capacity: int, horizon: int, sizes: SpaceSizes) -> int:
     return episodes * (per_episode + FLOAT64 * (sizes.goal // 3 + 1))
 
 
-def mlp_parameters(layer_sizes: Sequence[int]) -> int:
-    """Weights and biases of fully connected layers of the given sizes (input first, output last)."""
-    return sum(fan_in * fan_out + fan_out for fan_in, fan_out in itertools.pairwise(layer_sizes))
-
-
-def network_bytes(sizes: SpaceSizes, hidden: Sequence[int], n_critics: int, batch_size: int) -> int:
-    """The floor of the networks' training state: ``ACTOR_COPIES`` of the actor's parameters (observation and
-    goal in, mean and log-std out), ``CRITIC_COPIES`` of ``n_critics`` critics' (observation, goal and action
-    in, Q out), and one batch's activations in every hidden layer of each network (float32)."""
-    inputs = sizes.observation + sizes.goal
-    actor = mlp_parameters([inputs, *hidden, 2 * sizes.action])
-    critics = n_critics * mlp_parameters([inputs + sizes.action, *hidden, 1])
-    activations = batch_size * sum(hidden) * (1 + n_critics)
-    return FLOAT32 * (ACTOR_COPIES * actor + CRITIC_COPIES * critics + activations)
-
-
 def penalty_bytes(capacity: int, sizes: SpaceSizes) -> int:
     """The bytes of ``SubgoalPenalties(capacity, ...)``: a state, goal and subgoal per row (float32)."""
     return FLOAT32 * capacity * (sizes.observation + sizes.goal + sizes.action)
@@ -79,10 +63,11 @@ def level_sizes(sizes: SpaceSizes, index: int) -> SpaceSizes:
     return sizes if index == 0 else sizes._replace(action=sizes.goal)
 
 
-def estimate(hps: Sequence[Any], env_entry: EnvEntry, env_params: Any, horizons: Sequence[int] = ()) -> MemoryNeed:
-    """What one worker needs at least for an agent whose levels (bottom-up) have hyperparameters ``hps`` and
-    ``horizons`` actions per attempt (default: one level acting for the env's whole episode); a level above the
-    bottom also keeps its subgoal penalties. A plugin without ``n_critics`` is counted with one critic.
+def estimate(plugin: type[Framework], hps: Sequence[Any], env_entry: EnvEntry, env_params: Any,
+             horizons: Sequence[int] = ()) -> MemoryNeed:
+    """What one worker needs at least for an agent of ``plugin`` whose levels (bottom-up) have hyperparameters
+    ``hps`` and ``horizons`` actions per attempt (default: one level acting for the env's whole episode); a level
+    above the bottom also keeps its subgoal penalties.
     """
     sizes = env_entry.sizes(env_params)
     horizons = tuple(horizons) or (env_entry.horizon(env_params),)
@@ -90,7 +75,7 @@ def estimate(hps: Sequence[Any], env_entry: EnvEntry, env_params: Any, horizons:
     for index, (hp, horizon) in enumerate(zip(hps, horizons, strict=True)):
         level = level_sizes(sizes, index)
         replay += replay_bytes(hp.buffer_size, horizon, level) + (penalty_bytes(hp.buffer_size, level) if index else 0)
-        networks += network_bytes(level, hp.hidden, getattr(hp, "n_critics", 1), hp.batch_size)
+        networks += FLOAT32 * plugin.training_floats(level.observation + level.goal, level.action, hp, hp.batch_size)
     return MemoryNeed(replay, networks)
 
 
@@ -150,16 +135,16 @@ def human(n: float) -> str:
     return f"{n:.3g} {units[power]}"
 
 
-def check_memory(run: RunSettings, hps: Sequence[Any], env_entry: EnvEntry, env_params: Any,
-                 horizons: Sequence[int] = ()) -> None:
-    """Refuse a run whose replay buffers and networks (every level's, see :func:`estimate`) cannot fit in this
-    machine's available memory (with ``device=cuda`` the networks count against the GPU's instead).
+def check_memory(run: RunSettings, plugin: type[Framework], hps: Sequence[Any], env_entry: EnvEntry,
+                 env_params: Any, horizons: Sequence[int] = ()) -> None:
+    """Refuse a run whose replay buffers and ``plugin``'s networks (every level's, see :func:`estimate`) cannot
+    fit in this machine's available memory (with ``device=cuda`` the networks count against the GPU's instead).
 
     Raises:
         ConfigError: one line naming the sizes, the memory available and the setting to lower.
     """
     layout = _Layout(tuple(hps), env_entry, env_params, tuple(horizons) or (env_entry.horizon(env_params),))
-    need = estimate(layout.hps, env_entry, env_params, layout.horizons)
+    need = estimate(plugin, layout.hps, env_entry, env_params, layout.horizons)
     on_gpu = run.device != "cpu"
     host = MemoryNeed(need.replay, 0 if on_gpu else need.networks)
     _refuse_beyond(host, local_workers(), available_memory(), "this machine", layout)

@@ -6,13 +6,14 @@ import numpy as np
 import pytest
 
 from ideas import memory_budget
+from ideas.actor_critic import ActorCriticNetworks
+from ideas.algorithms.sac import SAC
 from ideas.envs.registry import ENVS, SpaceSizes, make_env
 from ideas.her import HerReplayBuffer
 from ideas.hyperparameters import ConfigError
-from ideas.memory_budget import check_memory, estimate, mlp_parameters, network_bytes, replay_bytes
-from ideas.networks import CriticEnsemble, SquashedGaussianActor
+from ideas.memory_budget import check_memory, estimate, replay_bytes
 from ideas.runner import trainer_for
-from tests.conftest import compose_spec, run_train
+from tests.conftest import compose_spec, make_level, run_train
 
 GIB = 2**30
 HUGE_BUFFER = "algorithm.buffer_size=1000000000000"  # issue 36, item 13: a 37 TiB allocation traceback before
@@ -44,19 +45,26 @@ def test_replay_estimate_is_what_the_buffer_allocates():
     assert replay_bytes(1_030, 100, sizes) == buffer.nbytes + buffer.energy.nbytes + buffer.lengths.nbytes
 
 
-def test_network_parameters_are_those_of_the_actor_and_critics():
-    hidden = (32, 16)
-    actor, critics = SquashedGaussianActor(13, 4, hidden), CriticEnsemble(3, 13, 4, hidden)
-    assert sum(p.numel() for p in actor.parameters()) == mlp_parameters([13, *hidden, 8])
-    assert sum(p.numel() for p in critics.parameters()) == 3 * mlp_parameters([17, *hidden, 1])
-    params = 4 * (4 * mlp_parameters([13, *hidden, 8]) + 5 * 3 * mlp_parameters([17, *hidden, 1]))
-    assert network_bytes(SpaceSizes(10, 3, 4), hidden, 3, batch_size=0) == params
+def test_the_plugin_counts_what_its_declared_networks_hold():
+    """Every parameter once, each trained one three more times (gradient, Adam's two moments), target copies
+    once, plus one batch's output of every trained layer; a plugin that declares fewer networks counts fewer."""
+    level = make_level("algorithm.hidden=[32,16]", "algorithm.n_critics=3")
+    trained = [p for opt in level.optimizers().values() for group in opt.param_groups for p in group["params"]]
+    stored = sum(p.numel() for module in level.modules().values() for p in module.parameters())
+    floats = stored + 3 * sum(p.numel() for p in trained)
+    sizes = (level.input_dim, level.act_dim, level.hp)
+    assert SAC.training_floats(*sizes, batch_size=0) == floats
+    outputs = 32 + 16 + 2 * level.act_dim + 3 * (32 + 16 + 1)  # the actor's layers, then the 3 critics'
+    assert SAC.training_floats(*sizes, batch_size=10) == floats + 10 * outputs
+    no_targets = type("NoTargets", (SAC,), {"Networks": ActorCriticNetworks(target_critics=False, temperature=True)})
+    critics = sum(p.numel() for p in level.critics.parameters())
+    assert floats - no_targets.training_floats(*sizes, batch_size=0) == critics
 
 
 @pytest.mark.parametrize("env", ["FetchReach", "BlockStack", "AntReach"])
 def test_every_default_run_needs_well_under_a_gibibyte(env):
     spec = compose_spec(f"env={env}")
-    need = estimate(spec.level_hps, ENVS[env], spec.env_params)
+    need = estimate(spec.algorithm, spec.level_hps, ENVS[env], spec.env_params)
     assert 10 * 2**20 < need.total < GIB
 
 
@@ -90,7 +98,7 @@ def test_with_cuda_the_networks_count_against_the_gpu(machine, monkeypatch):
     spec = compose_spec("algorithm.hidden=[10000,10000]")  # 5.3 GiB of networks: fit the host, not a 1 GiB GPU
     on_gpu = dataclasses.replace(spec.run, device="cuda")
     with pytest.raises(ConfigError, match=r"^algorithm\.hidden=\[10000, 10000\] needs at least .*, but the GPU has 1"):
-        check_memory(on_gpu, spec.level_hps, ENVS[spec.env_name], spec.env_params)
+        check_memory(on_gpu, spec.algorithm, spec.level_hps, ENVS[spec.env_name], spec.env_params)
 
 
 def test_available_memory_is_meminfo_capped_by_the_cgroup_limit(tmp_path, monkeypatch):
@@ -126,9 +134,9 @@ def test_a_hierarchys_estimate_is_what_every_level_allocates():
         if replay.penalties is not None:
             allocated += sum(a.nbytes for a in (replay.penalties.observations, replay.penalties.goals,
                                                 replay.penalties.actions))
-    need = estimate(spec.level_hps, ENVS[spec.env_name], spec.env_params, spec.hierarchy.horizons(50))
+    need = estimate(spec.algorithm, spec.level_hps, ENVS[spec.env_name], spec.env_params, spec.hierarchy.horizons(50))
     assert need.replay == allocated
-    flat = estimate(spec.level_hps[:1], ENVS[spec.env_name], spec.env_params)
+    flat = estimate(spec.algorithm, spec.level_hps[:1], ENVS[spec.env_name], spec.env_params)
     assert need.networks > flat.networks and need.replay > 1.5 * flat.replay  # the upper level is counted too
 
 
