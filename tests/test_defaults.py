@@ -1,9 +1,11 @@
 """One truth for defaults: the YAML files under ideas/conf/, the declared dataclasses and the env constructors agree;
 the algorithm group's options are generated from the declarations."""
 
+import dataclasses
 import inspect
 
 import pytest
+import yaml
 
 from ideas import algorithms
 from ideas.config import CONFIG_DIR
@@ -16,8 +18,12 @@ from tests.conftest import compose_spec
 
 @pytest.mark.parametrize("name", sorted(algorithms.BUILTIN))
 def test_a_builtin_algorithm_composes_to_exactly_its_declared_defaults(name):
-    spec = compose_spec(f"algorithm={name}")  # FetchReach brings no algorithm settings of its own
-    assert spec.algorithm_hp == algorithms.load(name, None).Hyperparameters()
+    spec = compose_spec(f"algorithm={name}")  # the default env, FetchReach, brings only the settings in its YAML
+    env_settings = yaml.safe_load((CONFIG_DIR / "env" / "FetchReach.yaml").read_text())["algorithm"]
+    declared = algorithms.load(name, None).Hyperparameters()
+    settings = {key: tuple(v) if isinstance(v, list) else v for key, v in env_settings.items()}
+    expected = dataclasses.replace(declared, **settings)
+    assert spec.algorithm_hp == expected
     assert spec.algorithm_name == name
 
 
