@@ -30,7 +30,7 @@ from ideas.trainer import Trainer
 WARM_EPISODES = 4
 
 
-def agent_for(env: str, overrides: list[str]) -> Trainer:
+def trainer_with_replay(env: str, overrides: list[str]) -> Trainer:
     """The trainer of an agent on ``env`` whose replay already holds a few exploring episodes."""
     trainer = trainer_for(spec_from_overrides([f"env={env}", "precision=fp32", *overrides]))
     for _ in range(WARM_EPISODES):
@@ -70,18 +70,18 @@ def main() -> None:
     parser.add_argument("--repetitions", type=int, default=3)
     args = parser.parse_args()
     torch.set_num_threads(1)
-    flat = agent_for(args.env, [])
+    flat = trainer_with_replay(args.env, [])
     levels = ["hierarchy.levels=2", f"hierarchy.time_scales=[{args.time_scale}]"]
     no_windows = "hierarchy.hindsight_windows=0"
     bottom_rate = f"++hierarchy.algorithm.level1.updates_per_step={flat.agent.levels[0].hp.updates_per_step}"
-    agents = {"flat (hierarchy.levels=1)": flat}
+    trainers = {"flat (hierarchy.levels=1)": flat}
     for overrides in ([*levels, no_windows, bottom_rate], [*levels, no_windows], levels):
-        agent = agent_for(args.env, overrides)
-        agents[two_level_name(agent, args.time_scale)] = agent
-    rates: dict[str, list[float]] = {name: [] for name in agents}
+        trainer = trainer_with_replay(args.env, overrides)
+        trainers[two_level_name(trainer, args.time_scale)] = trainer
+    rates: dict[str, list[float]] = {name: [] for name in trainers}
     for _ in range(args.repetitions):
-        for name, agent in agents.items():
-            rates[name].append(steps_per_second(agent, args.episodes))
+        for name, trainer in trainers.items():
+            rates[name].append(steps_per_second(trainer, args.episodes))
     medians = {name: statistics.median(values) for name, values in rates.items()}
     reference = medians["flat (hierarchy.levels=1)"]
     lines = [

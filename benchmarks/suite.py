@@ -55,7 +55,7 @@ def fn_block(fn: Callable[[], None], count: int) -> None:
 
 
 # ---------------------------------------------------------------- row 1 and 5: updates per second
-def ideas_agent(algorithm: str, n_critics: int, seed: int = 0) -> Framework:
+def ideas_level(algorithm: str, n_critics: int, seed: int = 0) -> Framework:
     spec = spec_from_overrides([f"algorithm={algorithm}", f"algorithm.n_critics={n_critics}", f"seed={seed}"])
     trainer = trainer_for(spec)
     for _ in range(20):
@@ -65,7 +65,7 @@ def ideas_agent(algorithm: str, n_critics: int, seed: int = 0) -> Framework:
 
 def ideas_update_rate(algorithm: str, n_critics: int, count: int, repetitions: int) -> float:
     """Updates per second of this project's plugin, sampling included, exactly as its training loop runs them."""
-    agent = ideas_agent(algorithm, n_critics)
+    agent = ideas_level(algorithm, n_critics)
 
     def update() -> None:
         with torch.autocast("cpu", dtype=torch.bfloat16, enabled=agent.bf16):
