@@ -103,7 +103,7 @@ def table(args: argparse.Namespace, results: dict[int, dict], bare: dict[str, fl
         f"## Time to {args.threshold:g} on {args.env}, side by side (`python benchmarks/time_to_success.py`)",
         "",
         f"Machine: {describe(torch.device('cpu'))}. Env {args.env}, threshold {args.threshold}, training budget"
-        f" {args.budget_seconds:.0f} s per run, seeds {', '.join(map(str, args.seeds))}; configurations side by side,"
+        f" {args.budget_seconds:.0f} s per run, seeds {', '.join(map(str, results))}; configurations side by side,"
         " one per core. Bare env rate: its env under random actions, no policy, no updates.",
         "",
         "| configuration | overrides | seed | seconds to threshold | env steps then | final success | env steps/s"
@@ -112,8 +112,8 @@ def table(args: argparse.Namespace, results: dict[int, dict], bare: dict[str, fl
     ]
     for label, overrides in args.config:
         reached = []
-        for seed in args.seeds:
-            history, rate, evaluation = results[seed][label]
+        for seed, by_label in results.items():
+            history, rate, evaluation = by_label[label]
             seconds, steps = seconds_to(args.threshold, history), steps_to(args.threshold, history)
             reached.append(seconds)
             final = history[-1].success if history else float("nan")
@@ -150,8 +150,10 @@ def main() -> None:
     args = parser.parse_args()
     args.threshold = THRESHOLDS[args.env] if args.threshold is None else args.threshold
     bare = {label: bare_rate(args.env, overrides, args.bare_seconds) for label, overrides in args.config}
-    results = {seed: run_seed(args, seed, turn) for turn, seed in enumerate(args.seeds)}
-    publish(args.out or f"time_to_success_{args.env}", table(args, results, bare), args.results_dir)
+    results: dict[int, dict] = {}
+    for turn, seed in enumerate(args.seeds):  # the table is rewritten after every seed: a stopped run keeps it
+        results[seed] = run_seed(args, seed, turn)
+        publish(args.out or f"time_to_success_{args.env}", table(args, results, bare), args.results_dir)
 
 
 if __name__ == "__main__":

@@ -4,9 +4,11 @@ every run an MLflow run, the table read from their histories."""
 import subprocess
 import sys
 
+import pytest
 from mlflow.tracking import MlflowClient
 
-from tests.conftest import ROOT, TINY
+from ideas.study.time_to_success import Evaluation
+from tests.conftest import ROOT, TINY, load_script
 
 
 def test_two_configurations_train_side_by_side_and_the_table_reads_their_runs(tmp_path):
@@ -34,3 +36,29 @@ def test_two_configurations_train_side_by_side_and_the_table_reads_their_runs(tm
         assert any(r.startswith(f"| {label} |") and f"| {run.data.params['seed']} | {first:.0f} | 50 |" in r
                    for r in rows)
     assert "2 of 2 reached" in table and "Bare env rate: its env under random actions" in table
+
+
+def test_the_table_is_rewritten_after_every_seed_so_a_stopped_benchmark_keeps_the_seeds_it_finished(
+    tmp_path, monkeypatch
+):
+    monkeypatch.syspath_prepend(str(ROOT / "benchmarks"))  # its sibling result_tables, as when run as a script
+    bench = load_script("benchmarks/time_to_success.py")
+    history = [Evaluation(500, 4.0, 0.5), Evaluation(1000, 9.0, 0.95)]
+
+    def one_seed(args, seed, turn):
+        if seed == 4:
+            raise KeyboardInterrupt  # the benchmark stopped during the second seed
+        return {label: (history, 110.0, 3.0) for label, _ in args.config}
+
+    monkeypatch.setattr(bench, "bare_rate", lambda env, overrides, seconds: 1000.0)
+    monkeypatch.setattr(bench, "run_seed", one_seed)
+    monkeypatch.setattr(sys, "argv", [
+        "time_to_success.py", "--env", "FetchReach", "--seeds", "3", "4", "--config", "small=algorithm.hidden=[16]",
+        "--tracking-uri", "sqlite:///unused.db", "--runs", str(tmp_path), "--results-dir", str(tmp_path),
+    ])
+    with pytest.raises(KeyboardInterrupt):
+        bench.main()
+    table = (tmp_path / "time_to_success_FetchReach.md").read_text()
+    assert "seeds 3;" in table
+    assert "| small | `algorithm.hidden=[16]` | 3 | 9 | 1000 | 0.95 | 110 | 1000 | 0.11 | 3 |" in table
+    assert "| small | | median | 9 (1 of 1 reached) |" in table
