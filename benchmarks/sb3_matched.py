@@ -28,7 +28,7 @@ from result_tables import publish
 from suite import ideas_time_to_threshold, sb3_model, sb3_time_to_threshold, time_to_threshold_rows
 
 N_CRITICS = 4
-OURS = (f"algorithm.n_critics={N_CRITICS}",)
+OURS = (f"algorithm.n_critics={N_CRITICS}", "algorithm.hidden=[256,256,256]")  # SB3's width, not FetchReach's 3×64
 
 
 def matched_sb3(seed: int):

@@ -56,7 +56,9 @@ def fn_block(fn: Callable[[], None], count: int) -> None:
 
 # ---------------------------------------------------------------- row 1 and 5: updates per second
 def ideas_level(algorithm: str, n_critics: int, seed: int = 0) -> Framework:
-    spec = spec_from_overrides([f"algorithm={algorithm}", f"algorithm.n_critics={n_critics}", f"seed={seed}"])
+    """A flat agent's level at SB3's sizes (3×256, whatever FetchReach's default width), its replay filled."""
+    overrides = [f"algorithm={algorithm}", f"algorithm.n_critics={n_critics}", f"algorithm.hidden={HIDDEN}"]
+    spec = spec_from_overrides([*overrides, f"seed={seed}"])
     trainer = trainer_for(spec)
     for _ in range(20):
         trainer.agent.remember(trainer.collect_episode())
