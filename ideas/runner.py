@@ -358,7 +358,7 @@ def log_missing_epochs(tracker: Tracker, history: list[dict[str, float]]) -> Non
 
 def check_workers_in_sync(trainer: Trainer, tracker: Tracker) -> None:
     """Compare every worker's parameter digest; record them as a tag, and fail if any worker diverged."""
-    digests = mpi.gather(trainer.parameter_digest())
+    digests = mpi.gather(trainer.agent.parameter_digest())
     if not mpi.is_root():
         return
     tracker.set_tag("mpi.parameter_digests", ",".join(d[:16] for d in digests))
@@ -403,7 +403,7 @@ def record_video(trainer: Trainer, spec: RunSpec, path: Path) -> Path:
 def policy_checkpoint(trainer: Trainer, spec: RunSpec) -> dict[str, Any]:
     """What a deployed policy needs (the plugin's policy weights and the normalisers) and the run's params."""
     params = {k: str(v) for k, v in spec.params(trainer.world_size).items()}
-    return trainer.deployment_state() | {"params": params}
+    return trainer.agent.deployment_state() | {"params": params}
 
 
 def run_tags() -> dict[str, str]:

@@ -187,14 +187,6 @@ class Trainer:
         self.rng.bit_generator.state = rng["numpy"]
         self.envs.load_state_dict(rng)
 
-    def parameter_digest(self) -> str:
-        """SHA-256 of every level's trained tensors: equal on all workers when they are in sync."""
-        return self.agent.parameter_digest()
-
-    def deployment_state(self) -> dict[str, Any]:
-        """What a deployed policy needs (:meth:`~ideas.agent.Agent.deployment_state`)."""
-        return self.agent.deployment_state()
-
 
 def build_trainer(plugin: type[Framework], make_env: EnvFactory, hps: Sequence[Any], run: RunSettings,
                   settings: HierarchySettings) -> Trainer:

@@ -47,9 +47,9 @@ def test_the_agents_state_round_trips_into_another_agent_of_as_many_levels():
     trained = point_agent(run={"n_epochs": 1, "epoch_steps": 8, "eval_episodes": 1, "precision": "fp32", "seed": 3})
     trained.learn()
     fresh = point_agent()
-    assert fresh.parameter_digest() != trained.parameter_digest()
+    assert fresh.agent.parameter_digest() != trained.agent.parameter_digest()
     fresh.agent.load_state(trained.agent.state(include_buffer=True), worker_state=True)
-    assert fresh.parameter_digest() == trained.parameter_digest()
+    assert fresh.agent.parameter_digest() == trained.agent.parameter_digest()
     for mine, theirs in zip(fresh.agent.levels, trained.agent.levels, strict=True):
         for key, value in theirs.replay.normalizer_state().items():
             np.testing.assert_array_equal(mine.replay.normalizer_state()[key], value)

@@ -290,7 +290,7 @@ def test_a_trained_run_comes_back_from_its_directory_in_its_trained_state(tmp_pa
     # another depth and a directory without a checkpoint.
     monkeypatch.setattr(sys, "argv", ["inspect", str(tmp_path / "out")])
     inspected, _, args = inspected_run(argparse.ArgumentParser(), levels=1)
-    assert args.run_dir == tmp_path / "out" and inspected.parameter_digest() == trainer.parameter_digest()
+    assert args.run_dir == tmp_path / "out" and inspected.agent.parameter_digest() == trainer.agent.parameter_digest()
     for argv, levels, message in (
         (tmp_path / "out", 2, f"{tmp_path / 'out'} holds an agent of 1 level(s); this needs 2"),
         (tmp_path, 1, f"no checkpoint.pt in {tmp_path}; pass the directory of a run that wrote one"),

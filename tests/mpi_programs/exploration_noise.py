@@ -8,7 +8,7 @@ from tests.conftest import TINY, make_trainer
 
 trainer = make_trainer(*TINY)
 mpi.broadcast_tensors(trainer.agent.synced_tensors())
-digests = mpi.gather(trainer.parameter_digest())
+digests = mpi.gather(trainer.agent.parameter_digest())
 level = trainer.agent.levels[0]
 inputs = torch.zeros(2000, level.input_dim)
 with torch.no_grad():
