@@ -26,7 +26,7 @@ setup(
         "numpy>=1.24",
     ],
     extras_require={
-        "dev": ["pytest>=8", "ruff>=0.5", "scipy>=1.10", "optuna>=4"],
+        "dev": ["pytest>=8", "pytest-xdist>=3.5", "ruff>=0.5", "scipy>=1.10", "optuna>=4"],
         "bench": ["stable-baselines3>=2.3"],
         # Hydra's submitit launcher: study seeds as SLURM jobs (hydra/launcher=submitit_slurm), or local processes.
         "cluster": ["hydra-submitit-launcher>=1.2"],

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import torch
 from torch import nn
 
-from ideas.algorithms.declarations import ActorCriticHyperparameters
+from ideas.framework_hyperparameters import ActorCriticHyperparameters
 from ideas.networks import CriticEnsemble, SquashedGaussianActor, Temperature
 
 ActorFactory = Callable[[int, int, Sequence[int]], nn.Module]  # (input_dim, act_dim, hidden) -> actor

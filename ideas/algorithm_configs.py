@@ -3,7 +3,8 @@
 Hydra's ConfigStore holds one option per built-in plugin (``algorithm=sac``, ``algorithm=variance_sac``) with
 every default its ``Hyperparameters`` declares, and ``actor_critic``: the defaults every actor-critic plugin
 has, for the config of a plugin of another family to start from (``defaults: [actor_critic, _self_]``). So a
-default is written once, in its declaration (``ideas/algorithms/declarations.py``). Light to import: no torch.
+default is written once, in its declaration (``ideas/algorithms/sac_hyperparameters.py`` beside ``sac.py``, and
+so on). Light to import: no torch.
 """
 
 from __future__ import annotations
@@ -13,7 +14,8 @@ from typing import Any
 
 from hydra.core.config_store import ConfigStore
 
-from ideas.algorithms import BUILTIN_DECLARATIONS, declarations
+from ideas.algorithms import BUILTIN_DECLARATIONS, builtin_declaration
+from ideas.framework_hyperparameters import ActorCriticHyperparameters
 
 GROUP = "algorithm"
 BASE = "actor_critic"  # the option a plugin of another family starts from
@@ -30,9 +32,9 @@ def option(name: str, declaration: type) -> dict[str, Any]:
 
 def builtin_options() -> dict[str, dict[str, Any]]:
     """Option name -> config, for the base and every built-in plugin."""
-    options = {BASE: option(BASE, declarations.ActorCriticHyperparameters)}
-    for name, declaration in BUILTIN_DECLARATIONS.items():
-        options[name] = option(name, getattr(declarations, declaration))
+    options = {BASE: option(BASE, ActorCriticHyperparameters)}
+    for name in BUILTIN_DECLARATIONS:
+        options[name] = option(name, builtin_declaration(name))
     return options
 
 

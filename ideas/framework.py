@@ -26,7 +26,7 @@ from torch import nn
 
 from ideas import actor_critic, mpi
 from ideas.actor_critic import ActorCriticNetworks
-from ideas.algorithms.declarations import ActorCriticHyperparameters, FrameworkHyperparameters
+from ideas.framework_hyperparameters import ActorCriticHyperparameters, FrameworkHyperparameters
 from ideas.level import Level
 from ideas.machine import cpu_has_native_bf16
 from ideas.replay import Batch, LevelReplay

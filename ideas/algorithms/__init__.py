@@ -19,8 +19,11 @@ BUILTIN = {
     "sac": "ideas.algorithms.sac:SAC",
     "variance_sac": "ideas.algorithms.variance_sac:VarianceSAC",
 }
-# The built-in plugins' declarations (``Hyperparameters``), in a module without torch.
-BUILTIN_DECLARATIONS = {"sac": "SACHyperparameters", "variance_sac": "VarianceSACHyperparameters"}
+# The built-in plugins' declarations (``Hyperparameters``), each beside its plugin in a module without torch.
+BUILTIN_DECLARATIONS = {
+    "sac": "ideas.algorithms.sac_hyperparameters:SACHyperparameters",
+    "variance_sac": "ideas.algorithms.variance_sac_hyperparameters:VarianceSACHyperparameters",
+}
 ENTRY_POINT_GROUP = "ideas.algorithms"
 
 
@@ -38,10 +41,14 @@ def declaration(name: str, plugin: str | None = None) -> type:
         ConfigError: as :func:`load`.
     """
     if plugin is None and name in BUILTIN_DECLARATIONS and registered()[name] == BUILTIN[name]:
-        from ideas.algorithms import declarations
-
-        return getattr(declarations, BUILTIN_DECLARATIONS[name])
+        return builtin_declaration(name)
     return load(name, plugin).Hyperparameters
+
+
+def builtin_declaration(name: str) -> type:
+    """The hyperparameter dataclass of the built-in plugin ``name``, imported from its module without torch."""
+    module_name, _, class_name = BUILTIN_DECLARATIONS[name].partition(":")
+    return getattr(importlib.import_module(module_name), class_name)
 
 
 def load(name: str, plugin: str | None = None) -> type[Framework]:

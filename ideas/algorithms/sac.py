@@ -8,7 +8,7 @@ from __future__ import annotations
 import torch
 
 from ideas.actor_critic import ActorCriticNetworks
-from ideas.algorithms.declarations import SACHyperparameters
+from ideas.algorithms.sac_hyperparameters import SACHyperparameters
 from ideas.framework import Batch, Framework
 from ideas.networks import SquashedGaussianActor
 

@@ -19,8 +19,8 @@ from typing import Any, ClassVar
 
 import torch
 
-from ideas.algorithms.declarations import VarianceSACHyperparameters
 from ideas.algorithms.sac import SAC
+from ideas.algorithms.variance_sac_hyperparameters import VarianceSACHyperparameters
 from ideas.framework import Batch
 
 EPS = 1e-8
