@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
@@ -17,6 +18,7 @@ from ideas.exit_codes import EXIT_BAD_INPUT
 from ideas.failures import first_line
 from ideas.hyperparameters import ConfigError
 from ideas.override_quoting import hydra_quoted
+from ideas.writable import unwritable_ancestor
 
 if TYPE_CHECKING:
     from ideas.config import RunSpec
@@ -96,7 +98,7 @@ def resume_overrides(cmd: CommandLine, run_dir: Path) -> list[str]:
 
 def validate(config: dict[str, Any], overrides: list[str]) -> ValidatedRun:
     """Every check of a composed config before anything starts (no env, no MLflow run, nothing written
-    but a probe file): settings, resume target, its directory and MLflow run, tracking store, video backend.
+    but a probe file): settings and resume target first, then :data:`RUN_CHECKS` in order.
 
     A relative SQLite store is made absolute here, so the run records where its store is.
 
@@ -115,14 +117,57 @@ def validate(config: dict[str, Any], overrides: list[str]) -> ValidatedRun:
         from ideas.resume import prepare
 
         config, resumed = prepare(config, overrides)
-        check_writable(resumed.run_dir)
-    spec = load_spec(config)
-    check_tracking(spec.run.mlflow.tracking_uri, spec.run.mlflow.experiment)
-    if resumed is not None and resumed.continued_run_id is not None:
-        check_recorded_run(spec.run.mlflow.tracking_uri, resumed.continued_run_id)
-    if spec.run.video:
-        check_video()
-    return ValidatedRun(spec, config, resumed)
+    run = ValidatedRun(load_spec(config), config, resumed)
+    problem = mpi.broadcast(first_problem(run) if mpi.is_root() else None)  # rank 0 checks, every rank answers
+    if problem:
+        raise ConfigError(problem)
+    return run
+
+
+def first_problem(run: ValidatedRun) -> str | None:
+    """The message of the first of :data:`RUN_CHECKS` that finds a problem with ``run``, else None."""
+    return next((message for check in RUN_CHECKS if (message := check(run)) is not None), None)
+
+
+def resumed_dir_problem(run: ValidatedRun) -> str | None:
+    """One line if a resumed run's directory takes no new files."""
+    if run.resumed is None or unwritable_ancestor(run.resumed.run_dir) is None:
+        return None
+    return f"resume: the run directory {run.resumed.run_dir} is not writable; make it writable, or copy it elsewhere"
+
+
+def tracking_problem(run: ValidatedRun) -> str | None:
+    """One line if runs cannot be recorded in the run's experiment at its tracking URI."""
+    from ideas.store_checks import experiment_problem, tracking_uri_problem
+
+    uri, experiment = run.spec.run.mlflow.tracking_uri, run.spec.run.mlflow.experiment
+    return tracking_uri_problem(uri) or experiment_problem(uri, experiment)
+
+
+def continued_run_problem(run: ValidatedRun) -> str | None:
+    """One line if the MLflow run a resume continues is missing or deleted."""
+    if run.resumed is None or run.resumed.continued_run_id is None:
+        return None
+    from ideas.resume import recorded_run_problem
+
+    return recorded_run_problem(run.spec.run.mlflow.tracking_uri, run.resumed.continued_run_id)
+
+
+def video_problem(run: ValidatedRun) -> str | None:
+    """One line if ``video=true`` cannot render (no headless OpenGL library)."""
+    if not run.spec.run.video:
+        return None
+    from ideas.rendering import gl_problem
+
+    return gl_problem()
+
+
+RUN_CHECKS: tuple[Callable[[ValidatedRun], str | None], ...] = (
+    resumed_dir_problem,
+    tracking_problem,
+    continued_run_problem,
+    video_problem,
+)
 
 
 def with_absolute_store(config: dict[str, Any]) -> dict[str, Any]:
@@ -209,52 +254,6 @@ def claim_on_root(output_dir: Path, resuming: bool) -> IO[str] | None:
     if problem:
         raise ConfigError(problem)
     return lock
-
-
-def check_tracking(uri: str, experiment: str) -> None:
-    """Raise ConfigError if runs cannot be recorded in ``experiment`` at ``uri`` (rank 0 checks, every rank
-    gets its answer)."""
-    from ideas.store_checks import experiment_problem, tracking_uri_problem
-
-    problem = None
-    if mpi.is_root():
-        problem = tracking_uri_problem(uri) or experiment_problem(uri, experiment)
-    problem = mpi.broadcast(problem)
-    if problem:
-        raise ConfigError(problem)
-
-
-def check_recorded_run(uri: str, run_id: str) -> None:
-    """Raise ConfigError if the MLflow run a resume continues is missing or deleted in ``uri`` (rank 0 checks)."""
-    from ideas.resume import recorded_run_problem
-
-    problem = recorded_run_problem(uri, run_id) if mpi.is_root() else None
-    problem = mpi.broadcast(problem)
-    if problem:
-        raise ConfigError(problem)
-
-
-def check_video() -> None:
-    """Raise ConfigError if ``video=true`` cannot render (no headless OpenGL library)."""
-    from ideas.rendering import gl_problem
-
-    problem = gl_problem()
-    if problem:
-        raise ConfigError(problem)
-
-
-def check_writable(directory: Path) -> None:
-    """Raise ConfigError unless files can be created in ``directory``."""
-
-    try:
-        directory.mkdir(parents=True, exist_ok=True)
-        probe = directory / ".write_test"
-        probe.write_text("")
-        probe.unlink()
-    except OSError as exc:
-        raise ConfigError(
-            f"output directory {directory} is not writable ({exc.strerror}); choose another with hydra.run.dir=<dir>"
-        ) from None
 
 
 def mpi_overrides(argv: list[str]) -> list[str]:

@@ -4,12 +4,13 @@ import os
 import subprocess
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 import torch
 from mlflow.tracking import MlflowClient
 
-from ideas.cli import preflight
+from ideas.cli import preflight, resumed_dir_problem
 from ideas.config import CONFIG_DIR
 from ideas.hyperparameters import ConfigError
 from ideas.machine import describe
@@ -271,3 +272,12 @@ raise SystemExit(f"imported {{heavy}}" if heavy else 0)
     result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert result.returncode == 0, result.stdout + result.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_resumed_run_directory_that_takes_no_files_is_refused_in_one_line(tmp_path):
+    read_only = SimpleNamespace(resumed=SimpleNamespace(run_dir=Path("/proc/self")))  # unwritable even as root
+    assert resumed_dir_problem(read_only) == (
+        "resume: the run directory /proc/self is not writable; make it writable, or copy it elsewhere"
+    )
+    assert resumed_dir_problem(SimpleNamespace(resumed=SimpleNamespace(run_dir=tmp_path))) is None
+    assert resumed_dir_problem(SimpleNamespace(resumed=None)) is None
