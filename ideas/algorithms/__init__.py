@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import importlib
 from importlib.metadata import entry_points
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from ideas.hyperparameters import ConfigError
 
@@ -47,8 +47,17 @@ def declaration(name: str, plugin: str | None = None) -> type:
 
 def builtin_declaration(name: str) -> type:
     """The hyperparameter dataclass of the built-in plugin ``name``, imported from its module without torch."""
-    module_name, _, class_name = BUILTIN_DECLARATIONS[name].partition(":")
-    return getattr(importlib.import_module(module_name), class_name)
+    return imported(BUILTIN_DECLARATIONS[name])
+
+
+def imported(target: str) -> Any:
+    """The object ``target`` ("module:Name") names, its module imported.
+
+    Raises:
+        ImportError, AttributeError: the module or the name is not there.
+    """
+    module_name, _, name = target.partition(":")
+    return getattr(importlib.import_module(module_name), name)
 
 
 def load(name: str, plugin: str | None = None) -> type[Framework]:
@@ -65,9 +74,8 @@ def load(name: str, plugin: str | None = None) -> type[Framework]:
         raise ConfigError(
             f"unknown algorithm '{name}'; registered algorithms: {known} (or set algorithm.plugin=module:Class)"
         )
-    module_name, _, class_name = target.partition(":")
     try:
-        cls = getattr(importlib.import_module(module_name), class_name)
+        cls = imported(target)
     except (ImportError, AttributeError) as exc:
         raise ConfigError(
             f"algorithm.plugin={target} cannot be loaded ({exc}); expected an importable module:Class"
