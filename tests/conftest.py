@@ -29,13 +29,6 @@ TINY = (
 )
 
 
-def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
-    """The learning checks first (a stable sort: every other test keeps its order). Their pool of two training
-    processes is the suite's longest part; started first, on one worker, it overlaps the rest of the suite on the
-    other instead of finishing alone at the end."""
-    items.sort(key=lambda item: item.get_closest_marker("learning") is None)
-
-
 def load_script(relative: str) -> ModuleType:
     """A script of the repository (``experiments/…``, ``benchmarks/…``: folders of scripts, not packages) as a
     module, registered in ``sys.modules`` (its dataclasses look their module up there)."""
