@@ -25,6 +25,7 @@ from ideas.study.statistics import (
 )
 
 METRIC = "test/success_rate"
+SECONDS = "time/train_seconds"  # rollouts and updates so far, evaluation excluded, logged with every evaluation
 # Fewer seeds than this on either side: the effect is shown, but no verdict is drawn from its interval.
 VERDICT_MIN_SEEDS = 3
 SIGNIFICANCE = 0.05  # the level the multiple-comparison note speaks of
@@ -42,12 +43,15 @@ class ConfigResult:
         seeds: the seeds found, sorted.
         steps: (n_points,) env steps of the evaluations (common to all seeds).
         curves: (n_seeds, n_points) test success rates.
+        seconds: (n_seeds, n_points) training seconds at those evaluations, NaN where a run did not log them
+            (runs from before ``time/train_seconds``); None: not read.
     """
 
     label: str
     seeds: list[int]
     steps: np.ndarray
     curves: np.ndarray
+    seconds: np.ndarray | None = None
 
     @property
     def final(self) -> np.ndarray:
@@ -67,7 +71,8 @@ class ConfigResult:
         keep = [i for i, seed in enumerate(self.seeds) if seed in seeds]
         if not keep:
             return None
-        return ConfigResult(self.label, [self.seeds[i] for i in keep], self.steps, self.curves[keep])
+        seconds = None if self.seconds is None else self.seconds[keep]
+        return ConfigResult(self.label, [self.seeds[i] for i in keep], self.steps, self.curves[keep], seconds)
 
     def steps_to(self, threshold: float) -> list[float | None]:
         """Per seed, the env steps at which success first reached ``threshold`` (None: never)."""
@@ -81,6 +86,18 @@ class ConfigResult:
         values = np.array([budget if s is None else s for s in reached])
         return values, sum(s is None for s in reached)
 
+    def censored_seconds_to(self, threshold: float) -> tuple[np.ndarray, int] | None:
+        """(n_seeds,) training seconds to the first evaluation at ``threshold``, a seed that never reached it
+        censored at its whole training (its last evaluation's seconds), and how many were censored; None when a
+        seed did not log its training seconds."""
+        if self.seconds is None or np.isnan(self.seconds).any():
+            return None
+        reached = self.curves >= threshold
+        first = reached.argmax(axis=1)
+        never = ~reached.any(axis=1)
+        values = np.where(never, self.seconds[:, -1], self.seconds[np.arange(len(first)), first])
+        return values, int(never.sum())
+
 
 def collect(study: Study, env: str, runs: list[RunRecord]) -> dict[str, ConfigResult]:
     """Configuration label -> its finished runs' curves on ``env`` (configurations without runs are left out)."""
@@ -88,18 +105,27 @@ def collect(study: Study, env: str, runs: list[RunRecord]) -> dict[str, ConfigRe
     for label in study.configurations_for(env):
         by_seed = runs_of(runs, study, env, label)
         if by_seed:
-            results[label] = curves_on_common_steps(label, {s: r.history(METRIC) for s, r in sorted(by_seed.items())})
+            ordered = sorted(by_seed.items())
+            results[label] = curves_on_common_steps(
+                label, {s: r.history(METRIC) for s, r in ordered}, {s: r.history(SECONDS) for s, r in ordered}
+            )
     return results
 
 
-def curves_on_common_steps(label: str, histories: dict[int, list[tuple[int, float]]]) -> ConfigResult:
-    """Align per-seed (step, value) histories on the env steps all of them have."""
+def curves_on_common_steps(
+    label: str,
+    histories: dict[int, list[tuple[int, float]]],
+    seconds: dict[int, list[tuple[int, float]]] | None = None,
+) -> ConfigResult:
+    """Align per-seed (step, value) histories on the env steps all of them have, and the seeds' (step,
+    training seconds) histories on the same steps (NaN where one has none)."""
     common = sorted(set.intersection(*({step for step, _ in h} for h in histories.values())))
-    curves = []
-    for history in histories.values():
-        by_step = dict(history)
-        curves.append([by_step[s] for s in common])
-    return ConfigResult(label, sorted(histories), np.array(common, np.float64), np.array(curves, np.float64))
+    curves = [[dict(history)[s] for s in common] for history in histories.values()]
+    aligned = None
+    if seconds is not None:
+        aligned = np.array([[dict(seconds[seed]).get(s, np.nan) for s in common] for seed in histories], np.float64)
+    steps, values = np.array(common, np.float64), np.array(curves, np.float64)
+    return ConfigResult(label, sorted(histories), steps, values, aligned)
 
 
 def colours(study: Study) -> dict[str, Any]:
@@ -154,14 +180,16 @@ def plot_curves(study: Study, env: str, results: dict[str, ConfigResult], path: 
 
 def summary_table(study: Study, env: str, results: dict[str, ConfigResult]) -> str:
     """Markdown table per configuration, each an IQM [95% CI] over seeds: final success, success averaged over
-    all evaluations, env steps to the threshold (seeds that never reached it censored at the budget and the
-    value marked ≥), and how many seeds reached it."""
+    all evaluations, env steps and training seconds to the threshold (seeds that never reached it censored at
+    the budget, or their whole training, and the value marked ≥; seconds "–" where a run did not log them),
+    and how many seeds reached it."""
     t = study.threshold
     lines = [
         "| configuration | seeds | final success, IQM [95% CI] | mean success over all evaluations, IQM [95% CI] "
         f"| env steps to {t:g}, IQM [95% CI]; a seed that never reached it counts as the budget (≥) "
-        f"| seeds reaching {t:g} |",
-        "|---|---|---|---|---|---|",
+        f"| training seconds to {t:g}, IQM [95% CI] (evaluation excluded; the runs' machines, not comparable "
+        f"across them) | seeds reaching {t:g} |",
+        "|---|---|---|---|---|---|---|",
     ]
     for label in study.configurations_for(env):
         asked = len(study.seeds_for(env, label))
@@ -169,15 +197,24 @@ def summary_table(study: Study, env: str, results: dict[str, ConfigResult]) -> s
         n_found = len(result.seeds) if result else 0
         seeds = f"{n_found}/{asked}" + ("" if n_found == asked else " ⚠ incomplete")
         if result is None:
-            lines.append(f"| {label} | {seeds} | – | – | – | – |")
+            lines.append(f"| {label} | {seeds} | – | – | – | – | – |")
             continue
         final = _iqm_with_interval(result.final, "{:.2f}")
         mean_success = _iqm_with_interval(result.mean_success, "{:.2f}")
         to_threshold, censored = result.censored_steps_to(t)
         steps = ("≥ " if censored else "") + _iqm_with_interval(to_threshold, "{:,.0f}")
         reached = n_found - censored
-        lines.append(f"| {label} | {seeds} | {final} | {mean_success} | {steps} | {reached}/{n_found} |")
+        row = f"| {label} | {seeds} | {final} | {mean_success} | {steps} | {_seconds_cell(result, t)} |"
+        lines.append(f"{row} {reached}/{n_found} |")
     return "\n".join(lines)
+
+
+def _seconds_cell(result: ConfigResult, threshold: float) -> str:
+    seconds = result.censored_seconds_to(threshold)
+    if seconds is None:
+        return "–"
+    values, censored = seconds
+    return ("≥ " if censored else "") + _iqm_with_interval(values, "{:,.1f}")
 
 
 def comparison_table(study: Study, env: str, results: dict[str, ConfigResult]) -> str:

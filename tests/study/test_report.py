@@ -53,6 +53,8 @@ def store(tmp_path):
             mlflow.log_params(PARAMS | {"seed": seed} | params_of[label])
             for step, value in zip(STEPS, curve, strict=True):
                 mlflow.log_metric("test/success_rate", value, step=step)
+                if label == "fast":  # slow's runs predate the training-seconds metric
+                    mlflow.log_metric("time/train_seconds", step / 10, step=step)
                 if label == "slow":  # variance_sac logs its bonus's traces
                     mlflow.log_metrics(BONUS | {"train/curiosity_S": value / 2}, step=step)
     with mlflow.start_run():  # a crashed run of a missing seed must not count
@@ -74,6 +76,19 @@ def test_runs_are_grouped_by_configuration_with_aligned_curves(store):
     np.testing.assert_array_equal(values, [400.0, 400.0])  # the seed that never reached 0.9 counts as the budget
     assert censored == 1
     np.testing.assert_allclose(results["slow"].mean_success, [0.175, 0.4375])
+    seconds, censored = results["fast"].censored_seconds_to(0.9)
+    np.testing.assert_allclose(seconds, [20.0, 20.0, 30.0])  # the training seconds logged with 0.9's evaluation
+    assert censored == 0
+    assert results["slow"].censored_seconds_to(0.9) is None  # a run that logged no training seconds: unknown
+
+
+def test_a_seed_that_never_reached_the_threshold_counts_its_whole_training_as_seconds():
+    success, seconds = np.array([[0.5, 0.8], [0.9, 1.0]]), np.array([[10.0, 20.0], [5.0, 9.0]])
+    result = ConfigResult("x", [1, 2], np.array([100.0, 200.0]), success, seconds)
+    seconds, censored = result.censored_seconds_to(0.9)
+    np.testing.assert_allclose(seconds, [20.0, 5.0])
+    assert censored == 1
+    np.testing.assert_allclose(result.on_seeds((2,)).seconds, [[5.0, 9.0]])
 
 
 def test_unfinished_seeds_are_planned_again(store):
@@ -89,12 +104,12 @@ def test_report_flags_missing_seeds_and_writes_figures(store):
     slow = next(line for line in text.splitlines() if line.startswith("| slow"))
     assert "3/3 |" in fast and "⚠" not in fast
     assert "2/3 ⚠ incomplete" in slow
-    assert "| 233 [200, 300] | 3/3 |" in fast  # n=3: the IQM trims nothing, mean(200, 200, 300)
+    assert "| 233 [200, 300] | 23.3 [20.0, 30.0] | 3/3 |" in fast  # n=3: the IQM trims nothing, mean(200, 200, 300)
     assert "| 0.80 [" in fast  # per-seed means over the evaluations 0.85, 0.9, 0.6625; their mean 0.804
     seeds = text.split("Final success, seed by seed:")[1].split("Against")[0]
     assert "| configuration | seed 1 | seed 2 | seed 3 |" in seeds
     assert "| fast | 1.00 | 1.00 | 1.00 |" in seeds and "| slow | 0.40 | 0.95 | – |" in seeds  # slow's seed 3 failed
-    assert "| ≥ 400 [400, 400] | 1/2 |" in slow  # censored seeds count, and the value is marked a lower bound
+    assert "| ≥ 400 [400, 400] | – | 1/2 |" in slow  # censored seeds count, and the value is marked a lower bound
     figure = tmp_path / "report" / "FetchReach_learning_curves.png"
     assert figure.stat().st_size > 10_000
     assert (tmp_path / "report" / "FetchReach_curiosity_bonus.png").stat().st_size > 10_000  # slow logs its bonus
