@@ -27,7 +27,7 @@ setup(
     ],
     extras_require={
         "dev": ["pytest>=8", "pytest-xdist>=3.5", "ruff>=0.5", "scipy>=1.10", "optuna>=4"],
-        "bench": ["stable-baselines3>=2.3"],
+        "bench": ["stable-baselines3>=2.3", "sbx-rl>=0.20"],  # benchmarks/suite.py, benchmarks/peers.py
         # Hydra's submitit launcher: study seeds as SLURM jobs (hydra/launcher=submitit_slurm), or local processes.
         "cluster": ["hydra-submitit-launcher>=1.2"],
     },

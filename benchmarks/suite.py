@@ -76,14 +76,17 @@ def ideas_update_rate(algorithm: str, n_critics: int, count: int, repetitions: i
     return median_rate(update, count, repetitions)
 
 
-def sb3_model(n_critics: int, seed: int, learning_starts: int = 100, env: Any = None, **settings: Any):
+def sb3_model(
+    n_critics: int, seed: int, learning_starts: int = 100, env: Any = None, sac: type | None = None, **settings: Any
+):
     """SB3 SAC + HerReplayBuffer with the published FetchReach settings (future k=4, 3x256, γ 0.95, lr 1e-3);
-    ``settings`` override SAC's other arguments (e.g. ``tau``, ``ent_coef``), ``env`` the plain FetchReach-v4."""
+    ``settings`` override SAC's other arguments (e.g. ``tau``, ``ent_coef``), ``env`` the plain FetchReach-v4,
+    ``sac`` SB3's SAC class (default) or one with its API, such as SBX's."""
     from stable_baselines3 import SAC, HerReplayBuffer
 
     entry("FetchReach").register()
     env = env if env is not None else gym.make("FetchReach-v4")
-    return SAC(
+    return (sac or SAC)(
         "MultiInputPolicy",
         env,
         replay_buffer_class=HerReplayBuffer,

@@ -77,10 +77,6 @@ class CommandLine:
         """
         return {key: value for key, value in map(parsed, self.overrides)}
 
-    def given(self, key: str) -> bool:
-        """Whether an override sets ``key``."""
-        return any(o.split("=", 1)[0].lstrip("+~") == key for o in self.overrides)
-
 
 def parsed(override: str) -> tuple[str, Any]:
     """``key=value`` as Hydra reads it: the key and the value (a sweep's first value).

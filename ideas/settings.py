@@ -12,8 +12,8 @@ MAX_SEED = 2**32 - 1
 MAX_EXPERIMENT_NAME = 500  # MLflow's limit on an experiment's name
 
 
-def absolute_store(uri: str, base: Path | None = None) -> str:
-    """``uri`` with a relative SQLite path made absolute against ``base`` (default: the working directory).
+def absolute_store(uri: str) -> str:
+    """``uri`` with a relative SQLite path made absolute against the working directory.
 
     A run records the absolute form (params, config, checkpoint), so ``resume=`` from another folder finds
     its store; every other URI is returned unchanged.
@@ -21,7 +21,7 @@ def absolute_store(uri: str, base: Path | None = None) -> str:
     prefix = "sqlite:///"
     if not uri.startswith(prefix) or uri.startswith(prefix + "/") or len(uri) == len(prefix):
         return uri
-    return prefix + str((base or Path.cwd()) / uri.removeprefix(prefix))
+    return prefix + str(Path.cwd() / uri.removeprefix(prefix))
 
 
 @dataclass(frozen=True)

@@ -1,12 +1,14 @@
-"""End-to-end learning on FetchReach with the default hyperparameters: 5 epochs of 1,000 env steps, seeds 1-3.
+"""End-to-end learning on FetchReach with the default hyperparameters, seeds 1-3, evaluated every 1,000 env steps.
 
 The nine runs (sac; variance_sac: two critics, eq. 11, λ 0.2; and sac at two levels, HAC subgoals of 10 steps;
 three seeds each) share one pool of two processes (one torch thread each, one per core); each check is the final
 epoch's test success rate (deterministic policy, ``is_success`` at the final step) read back from MLflow.
 
-The flat agents must reach 0.9 on every seed. The two-level agent is slower on a task it does not need levels
-for (seeds 1-3 ended at 0.8, 0.6 and 0.8 when the check was written) and must reach 0.5 on every seed: the
-upper level places subgoals the lower one reaches on the way to the goal in half the test episodes or more.
+The flat agents must be at 0.9 on every seed after 3,000 env steps (FetchReach's 3×64 default first reaches 0.9
+after 500-1,250 env steps on fresh seeds: docs/tuning.md). The two-level agent is slower on a task it does not
+need levels for (seeds 1-3 ended at 0.8, 0.6 and 0.8 when the check was written) and must reach 0.5 on every seed
+after 5,000: the upper level places subgoals the lower one reaches on the way to the goal in half the test
+episodes or more.
 """
 
 import os
@@ -28,6 +30,7 @@ CONFIGURATIONS = {
     "sac-levels2": ("algorithm=sac", "hierarchy.levels=2", "hierarchy.time_scales=[10]"),
 }
 THRESHOLDS = {"sac": 0.9, "variance_sac": 0.9, "sac-levels2": 0.5}
+EPOCHS = {"sac": 3, "variance_sac": 3, "sac-levels2": 5}  # of 1,000 env steps
 
 
 def configuration(params: dict[str, str]) -> str:
@@ -37,8 +40,8 @@ def configuration(params: dict[str, str]) -> str:
 
 
 def run_pool(folder: Path) -> dict[tuple[str, int], float]:
-    """(configuration, seed) -> final test success of ``train.py n_epochs=5 epoch_steps=1000`` for every pair."""
-    pending = [(name, seed) for name in CONFIGURATIONS for seed in SEEDS]
+    """(configuration, seed) -> final test success of ``train.py n_epochs=EPOCHS[name] epoch_steps=1000``."""
+    pending = sorted(((name, seed) for name in CONFIGURATIONS for seed in SEEDS), key=lambda run: -EPOCHS[run[0]])
     running: list[tuple[Path, subprocess.Popen]] = []
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     while pending or running:
@@ -50,7 +53,7 @@ def run_pool(folder: Path) -> dict[tuple[str, int], float]:
                 *CONFIGURATIONS[name],
                 "env=FetchReach",
                 f"seed={seed}",
-                "n_epochs=5",
+                f"n_epochs={EPOCHS[name]}",
                 "epoch_steps=1000",
                 f"mlflow.tracking_uri={tracking_uri(folder)}",
                 f"hydra.run.dir={folder / f'{name}-{seed}'}",
