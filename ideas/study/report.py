@@ -81,10 +81,7 @@ class ConfigResult:
     def censored_steps_to(self, threshold: float) -> tuple[np.ndarray, int]:
         """(n_seeds,) env steps to ``threshold``, a seed that never reached it censored at the budget (its last
         evaluation), and how many seeds were censored. Statistics of these values are lower bounds when any is."""
-        reached = self.steps_to(threshold)
-        budget = float(self.steps[-1])
-        values = np.array([budget if s is None else s for s in reached])
-        return values, sum(s is None for s in reached)
+        return _censored_at_threshold(self.curves, np.broadcast_to(self.steps, self.curves.shape), threshold)
 
     def censored_seconds_to(self, threshold: float) -> tuple[np.ndarray, int] | None:
         """(n_seeds,) training seconds to the first evaluation at ``threshold``, a seed that never reached it
@@ -92,11 +89,16 @@ class ConfigResult:
         seed did not log its training seconds."""
         if self.seconds is None or np.isnan(self.seconds).any():
             return None
-        reached = self.curves >= threshold
-        first = reached.argmax(axis=1)
-        never = ~reached.any(axis=1)
-        values = np.where(never, self.seconds[:, -1], self.seconds[np.arange(len(first)), first])
-        return values, int(never.sum())
+        return _censored_at_threshold(self.curves, self.seconds, threshold)
+
+
+def _censored_at_threshold(curves: np.ndarray, axes: np.ndarray, threshold: float) -> tuple[np.ndarray, int]:
+    """Per seed, the value of ``axes`` (n_seeds, n_points: env steps or training seconds) at the first
+    evaluation of its curve (n_seeds, n_points) reaching ``threshold``, one that never did censored at its last
+    value; and how many were censored."""
+    reached = [steps_to_threshold(axis, curve, threshold) for axis, curve in zip(axes, curves, strict=True)]
+    values = np.array([axis[-1] if r is None else r for r, axis in zip(reached, axes, strict=True)], np.float64)
+    return values, sum(r is None for r in reached)
 
 
 def collect(study: Study, env: str, runs: list[RunRecord]) -> dict[str, ConfigResult]:
@@ -120,10 +122,11 @@ def curves_on_common_steps(
     """Align per-seed (step, value) histories on the env steps all of them have, and the seeds' (step,
     training seconds) histories on the same steps (NaN where one has none)."""
     common = sorted(set.intersection(*({step for step, _ in h} for h in histories.values())))
-    curves = [[dict(history)[s] for s in common] for history in histories.values()]
+    curves = [[by_step[s] for s in common] for by_step in map(dict, histories.values())]
     aligned = None
     if seconds is not None:
-        aligned = np.array([[dict(seconds[seed]).get(s, np.nan) for s in common] for seed in histories], np.float64)
+        by_seed = {seed: dict(seconds[seed]) for seed in histories}
+        aligned = np.array([[by_seed[seed].get(s, np.nan) for s in common] for seed in histories], np.float64)
     steps, values = np.array(common, np.float64), np.array(curves, np.float64)
     return ConfigResult(label, sorted(histories), steps, values, aligned)
 
