@@ -72,6 +72,7 @@ def run_seed(args: argparse.Namespace, seed: int, turn: int) -> dict[str, tuple[
         processes[label] = TrainingProcess([*common, *args.overrides, *overrides], run_dir, args.tracking_uri, [core])
     while any(p.poll() is None for p in processes.values()):
         time.sleep(args.poll_seconds)
+        stop_all_if_one_failed(processes, seed)
         for process in processes.values():
             history = process.history()
             past_budget = history and history[-1].train_seconds > args.budget_seconds
@@ -82,6 +83,17 @@ def run_seed(args: argparse.Namespace, seed: int, turn: int) -> dict[str, tuple[
         process.wait()
         results[label] = (process.history(), *rates(process))
     return results
+
+
+def stop_all_if_one_failed(processes: dict[str, TrainingProcess], seed: int) -> None:
+    """Stop every run and exit with one line if a run ended on its own with an error (a bad override, a crash):
+    a table without it would compare nothing."""
+    failed = next(((label, p.failure()) for label, p in processes.items() if p.failure()), None)
+    if failed is None:
+        return
+    for process in processes.values():
+        process.stop()
+    raise SystemExit(f"error: {failed[0]!r}, seed {seed}: {failed[1]}")
 
 
 def rates(process: TrainingProcess) -> tuple[float, float]:

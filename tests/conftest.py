@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import atexit
+import functools
 import importlib.util
 import os
+import shutil
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 from types import ModuleType
 
@@ -64,6 +68,8 @@ def run_train(tmp_path: Path, *args: str, timeout: float = 300, cwd: Path | None
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     defaults = [f"mlflow.tracking_uri={tracking_uri(tmp_path)}", f"hydra.run.dir={tmp_path / 'out'}"]
     given = {a.split("=", 1)[0] for a in args}
+    if "mlflow.tracking_uri" not in given:
+        seed_store(tmp_path)
     cmd = [sys.executable, str(TRAIN), *(d for d in defaults if d.split("=", 1)[0] not in given), *args]
     return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, cwd=cwd or tmp_path, env=env)
 
@@ -71,6 +77,27 @@ def run_train(tmp_path: Path, *args: str, timeout: float = 300, cwd: Path | None
 def tracking_uri(tmp_path: Path) -> str:
     """The SQLite MLflow store of a test."""
     return f"sqlite:///{tmp_path / 'mlflow.db'}"
+
+
+@functools.cache
+def _empty_store() -> Path:
+    """An SQLite MLflow store with its tables created and nothing in them, built once per test process."""
+    from mlflow.tracking import MlflowClient
+
+    folder = Path(tempfile.mkdtemp(prefix="ideas-empty-store-"))
+    atexit.register(shutil.rmtree, folder, ignore_errors=True)
+    MlflowClient(f"sqlite:///{folder / 'mlflow.db'}").search_experiments()  # runs MLflow's migrations
+    return folder / "mlflow.db"
+
+
+def seed_store(tmp_path: Path) -> None:
+    """Give a test without a store at :func:`tracking_uri` a copy of an empty, migrated one, unless it has a file
+    there already: each run then skips MLflow's schema migrations (~3 s of a tiny run). Building a missing store
+    is tested on its own (``tests/test_tracking.py``)."""
+    db = tmp_path / "mlflow.db"
+    if not db.exists():
+        tmp_path.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(_empty_store(), db)
 
 
 def experiment_id(tmp_path: Path, name: str = "ideas") -> str:

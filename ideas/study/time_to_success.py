@@ -17,6 +17,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from ideas.override_quoting import hydra_quoted
+
 TRAIN = Path(__file__).resolve().parents[2] / "experiment" / "train.py"
 # Success thresholds per env: "solved" as the targets say (docs/tuning.md).
 THRESHOLDS = {"FetchReach": 0.9, "BlockStack": 0.45, "AntReach": 0.8, "AntFourRooms": 0.6}
@@ -62,13 +64,18 @@ class TrainingProcess:
         self.run_dir = run_dir
         self.tracking_uri = tracking_uri
         run_dir.parent.mkdir(parents=True, exist_ok=True)
-        args = [*overrides, f"hydra.run.dir={run_dir}", f"mlflow.tracking_uri={tracking_uri}"]
+        args = [
+            *overrides,
+            f"hydra.run.dir={hydra_quoted(str(run_dir))}",
+            f"mlflow.tracking_uri={hydra_quoted(tracking_uri)}",
+        ]
         self.log = (run_dir.parent / f"{run_dir.name}.out").open("w")
         pin = (lambda: os.sched_setaffinity(0, set(cores))) if cores else None
         self.process = subprocess.Popen(
             [sys.executable, str(TRAIN), *args], stdout=self.log, stderr=subprocess.STDOUT, preexec_fn=pin
         )
         self._run_id: str | None = None
+        self.stopped = False
 
     def poll(self) -> int | None:
         """The exit code once the process ended, else ``None``."""
@@ -83,8 +90,16 @@ class TrainingProcess:
     def stop(self) -> int:
         """Ctrl-C the run (it checkpoints and ends its MLflow run KILLED) and wait for it; its exit code."""
         if self.process.poll() is None:
+            self.stopped = True
             self.process.send_signal(signal.SIGINT)
         return self.wait()
+
+    def failure(self) -> str | None:
+        """One line if the run ended on its own with a non-zero exit code, naming its output file; else None."""
+        code = self.process.poll()
+        if code in (None, 0) or self.stopped:
+            return None
+        return f"the run in {self.run_dir} ended with exit code {code}; its output: {self.log.name}"
 
     def run_id(self) -> str | None:
         """The MLflow run of this directory, once it was created.

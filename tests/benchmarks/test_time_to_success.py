@@ -62,3 +62,24 @@ def test_the_table_is_rewritten_after_every_seed_so_a_stopped_benchmark_keeps_th
     assert "seeds 3;" in table
     assert "| small | `algorithm.hidden=[16]` | 3 | 9 | 1000 | 0.95 | 110 | 1000 | 0.11 | 3 |" in table
     assert "| small | | median | 9 (1 of 1 reached) |" in table
+
+
+def test_a_run_that_fails_stops_the_others_and_is_named_in_one_line(tmp_path):
+    uri = f"sqlite:///{tmp_path / 'm.db'}"
+    command = [
+        sys.executable, str(ROOT / "benchmarks" / "time_to_success.py"), "--env", "FetchReach", "--seeds", "3",
+        "--config", "long, with a comma=n_epochs=1000", "--config", "broken=algorithm.batch_size=0",
+        "--overrides", *(o for o in TINY if not o.startswith("n_epochs")), "--tracking-uri", uri,
+        "--runs", str(tmp_path / "runs"), "--poll-seconds", "0.5", "--bare-seconds", "1",
+        "--results-dir", str(tmp_path / "results"),
+    ]
+    result = subprocess.run(command, capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    assert result.returncode != 0
+    assert result.stderr.strip().splitlines()[-1].startswith("error: 'broken', seed 3: the run in ")
+    assert not (tmp_path / "results").exists()
+    long_run = tmp_path / "runs" / "FetchReach" / "long,_with_a_comma-seed3"
+    assert "Ambiguous value" not in (long_run.parent / f"{long_run.name}.out").read_text()
+    if (tmp_path / "m.db").exists():
+        client = MlflowClient(uri)
+        assert all(r.info.status != "RUNNING" for r in client.search_runs(
+            [e.experiment_id for e in client.search_experiments()]))
