@@ -19,6 +19,7 @@ from ideas.config import RunSpec, spec_from_overrides
 from ideas.framework import Framework
 from ideas.runner import trainer_for
 from ideas.trainer import Trainer
+from tests import forked_train
 
 ROOT = Path(__file__).resolve().parent.parent
 TRAIN = ROOT / "experiment" / "train.py"
@@ -63,15 +64,19 @@ def make_level(*overrides: str, episodes: int = 0) -> Framework:
     return trainer.agent.levels[0]
 
 
-def run_train(tmp_path: Path, *args: str, timeout: float = 300, cwd: Path | None = None) -> subprocess.CompletedProcess:
-    """Run ``experiment/train.py`` with a temporary MLflow store and output directory."""
+def run_train(
+    tmp_path: Path, *args: str, timeout: float = 300, cwd: Path | None = None, seeded: bool = True
+) -> subprocess.CompletedProcess:
+    """Run ``experiment/train.py`` with a temporary MLflow store and output directory, in a process of its own
+    (:mod:`tests.forked_train`). ``seeded``: the store starts as a copy of an empty one (:func:`seed_store`);
+    False for a test that checks what a run leaves behind."""
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     defaults = [f"mlflow.tracking_uri={tracking_uri(tmp_path)}", f"hydra.run.dir={tmp_path / 'out'}"]
     given = {a.split("=", 1)[0] for a in args}
-    if "mlflow.tracking_uri" not in given:
+    if seeded and "mlflow.tracking_uri" not in given:
         seed_store(tmp_path)
-    cmd = [sys.executable, str(TRAIN), *(d for d in defaults if d.split("=", 1)[0] not in given), *args]
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, cwd=cwd or tmp_path, env=env)
+    args = [*(d for d in defaults if d.split("=", 1)[0] not in given), *args]
+    return forked_train.run(TRAIN, args, cwd or tmp_path, env, timeout)
 
 
 def tracking_uri(tmp_path: Path) -> str:

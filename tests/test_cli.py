@@ -128,7 +128,7 @@ def test_bad_input_is_one_line_naming_the_key(tmp_path, override, expected):
 )
 def test_bad_input_exits_with_code_2_one_line_and_no_run(tmp_path, override, expected):
     """The process contract, end to end for a few cases (the table above goes through the same checks)."""
-    result = run_train(tmp_path, override)
+    result = run_train(tmp_path, override, seeded=False)
     assert result.returncode == 2
     lines = [line for line in result.stderr.strip().splitlines() if line.startswith("error:")]
     assert len(lines) == 1 and lines[0].startswith(expected), result.stderr

@@ -115,7 +115,7 @@ def test_available_memory_is_meminfo_capped_by_the_cgroup_limit(tmp_path, monkey
 
 
 def test_the_command_line_refuses_in_one_line_and_leaves_nothing(tmp_path):
-    result = run_train(tmp_path, HUGE_BUFFER)
+    result = run_train(tmp_path, HUGE_BUFFER, seeded=False)
     assert result.returncode == 2
     errors = [line for line in result.stderr.splitlines() if line.startswith("error:")]
     assert len(errors) == 1 and errors[0].startswith("error: algorithm.buffer_size=1000000000000 needs"), result.stderr

@@ -39,7 +39,7 @@ def test_a_two_level_agents_video_draws_its_subgoals(tmp_path, headless_gl):
 @pytest.mark.skipif(ctypes.util.find_library("OSMesa") is not None, reason="OSMesa is installed here")
 def test_video_without_a_gl_library_fails_at_startup_with_one_line(tmp_path, monkeypatch):
     monkeypatch.setenv("MUJOCO_GL", "osmesa")  # a backend whose library this machine lacks
-    result = run_train(tmp_path, *TINY, "video=true", timeout=60)
+    result = run_train(tmp_path, *TINY, "video=true", timeout=60, seeded=False)
     assert result.returncode == 2
     errors = [line for line in result.stderr.splitlines() if line.startswith("error:")]
     assert len(errors) == 1 and "libegl1" in errors[0]
@@ -50,7 +50,7 @@ def test_a_backend_that_needs_a_display_is_refused_at_startup(tmp_path, monkeypa
     monkeypatch.setenv("MUJOCO_GL", "glfw")
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
-    result = run_train(tmp_path, *TINY, "video=true", timeout=60)
+    result = run_train(tmp_path, *TINY, "video=true", timeout=60, seeded=False)
     assert result.returncode == 2
     errors = [line for line in result.stderr.splitlines() if line.startswith("error:")]
     assert len(errors) == 1 and "MUJOCO_GL=glfw" in errors[0], result.stderr

@@ -18,23 +18,16 @@ from ideas.cli import preflight, validate
 from ideas.command_line import CommandLine, composed
 from ideas.config import CONFIG_DIR
 from ideas.hyperparameters import ConfigError
-from tests.conftest import TINY, TRAIN, tracking_uri
-
-
-@pytest.fixture(scope="module")
-def empty_store(tmp_path_factory) -> Path:
-    """An MLflow store with the experiment ``ideas`` and no runs (built once: its migrations take seconds)."""
-    db = tmp_path_factory.mktemp("store") / "mlflow.db"
-    MlflowClient(f"sqlite:///{db}").create_experiment("ideas")
-    return db
+from tests.conftest import TINY, TRAIN, seed_store, tracking_uri
 
 
 @pytest.fixture
-def checkpointed_run(tmp_path, empty_store):
+def checkpointed_run(tmp_path):
     """``checkpointed_run(epoch=2, uri=None)``: a run directory whose checkpoint (at ``epoch``, an empty training
     state, config with the store ``uri``) belongs to a FINISHED run of the test's store: everything a resume
     checks before it builds the agent. Returns the directory and the run id."""
-    shutil.copy(empty_store, tmp_path / "mlflow.db")
+    seed_store(tmp_path)
+    MlflowClient(tracking_uri(tmp_path)).create_experiment("ideas")
     return partial(checkpointed_run_in, tmp_path)
 
 

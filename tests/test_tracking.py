@@ -4,7 +4,6 @@ URIs, a tracking server that goes away mid-run, artifacts that cannot be logged,
 import http.server
 import logging
 import os
-import shutil
 import signal
 import socket
 import sqlite3
@@ -20,8 +19,8 @@ import pytest
 from mlflow.tracking import MlflowClient
 
 from ideas.store_checks import SUPPORTED, experiment_problem, tracking_uri_problem
-from ideas.tracking import MlflowTracker, quiet_mlflow_logs, store_lock
-from tests.conftest import TINY, TRAIN, experiment_id, run_train, tracking_uri
+from ideas.tracking import MlflowTracker, quiet_mlflow_logs
+from tests.conftest import TINY, TRAIN, experiment_id, run_train, seed_store, tracking_uri
 
 
 def test_ctrl_c_while_the_store_is_created_never_leaves_a_broken_store(tmp_path):
@@ -135,19 +134,10 @@ def test_a_server_outage_does_not_stall_training_and_resume_records_the_rest(tmp
         stop(server)
 
 
-@pytest.fixture(scope="module")
-def migrated_store(tmp_path_factory) -> Path:
-    """A complete, empty MLflow store, built once (migrations take seconds) and copied by each test."""
-    db = tmp_path_factory.mktemp("template") / "mlflow.db"
-    with store_lock(f"sqlite:///{db}") as created:
-        assert created
-    return db
-
-
 @pytest.fixture
-def store(migrated_store, tmp_path) -> str:
-    """The tracking URI of a test's own copy of the migrated store."""
-    shutil.copy(migrated_store, tmp_path / "mlflow.db")
+def store(tmp_path) -> str:
+    """The tracking URI of a test's own copy of an empty, migrated store."""
+    seed_store(tmp_path)
     return tracking_uri(tmp_path)
 
 
