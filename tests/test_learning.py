@@ -1,8 +1,9 @@
 """End-to-end learning on FetchReach with the default hyperparameters, seeds 1-3, evaluated every 1,000 env steps.
 
 The nine runs (sac; variance_sac: two critics, eq. 11, λ 0.2; and sac at two levels, HAC subgoals of 10 steps;
-three seeds each) share one pool of two processes (one torch thread each, one per core); each check is the final
-epoch's test success rate (deterministic policy, ``is_success`` at the final step) read back from MLflow.
+three seeds each) run two at a time, each in a process of its own (one torch thread each, one per core); each
+check is the final epoch's test success rate (deterministic policy, ``is_success`` at the final step) read back
+from MLflow.
 
 The flat agents must be at 0.9 on every seed after 3,000 env steps (FetchReach's 3×64 default first reaches 0.9
 after 500-1,250 env steps on fresh seeds: docs/tuning.md). The two-level agent is slower on a task it does not
@@ -12,14 +13,14 @@ episodes or more.
 """
 
 import os
-import subprocess
-import sys
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
 from mlflow.tracking import MlflowClient
 
-from tests.conftest import TRAIN, experiment_id, tracking_uri
+from tests import forked_train
+from tests.conftest import TRAIN, experiment_id, seed_store, tracking_uri
 
 pytestmark = pytest.mark.learning
 SEEDS = (1, 2, 3)
@@ -40,30 +41,28 @@ def configuration(params: dict[str, str]) -> str:
 
 
 def run_pool(folder: Path) -> dict[tuple[str, int], float]:
-    """(configuration, seed) -> final test success of ``train.py n_epochs=EPOCHS[name] epoch_steps=1000``."""
+    """(configuration, seed) -> final test success of ``train.py n_epochs=EPOCHS[name] epoch_steps=1000``, the
+    longest runs first, ``PARALLEL`` at a time."""
     pending = sorted(((name, seed) for name in CONFIGURATIONS for seed in SEEDS), key=lambda run: -EPOCHS[run[0]])
-    running: list[tuple[Path, subprocess.Popen]] = []
     env = dict(os.environ, PYTHONUNBUFFERED="1")
-    while pending or running:
-        while pending and len(running) < PARALLEL:
-            name, seed = pending.pop(0)
-            cmd = [
-                sys.executable,
-                str(TRAIN),
-                *CONFIGURATIONS[name],
-                "env=FetchReach",
-                f"seed={seed}",
-                f"n_epochs={EPOCHS[name]}",
-                "epoch_steps=1000",
-                f"mlflow.tracking_uri={tracking_uri(folder)}",
-                f"hydra.run.dir={folder / f'{name}-{seed}'}",
-            ]
-            log_path = folder / f"{name}-{seed}.log"
-            with open(log_path, "w") as log:
-                proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, cwd=folder, env=env)
-            running.append((log_path, proc))
-        log_path, proc = running.pop(0)
-        assert proc.wait(timeout=1200) == 0, log_path.read_text()[-3000:]
+    seed_store(folder)
+
+    def train(run: tuple[str, int]) -> None:
+        name, seed = run
+        args = [
+            *CONFIGURATIONS[name],
+            "env=FetchReach",
+            f"seed={seed}",
+            f"n_epochs={EPOCHS[name]}",
+            "epoch_steps=1000",
+            f"mlflow.tracking_uri={tracking_uri(folder)}",
+            f"hydra.run.dir={folder / f'{name}-{seed}'}",
+        ]
+        result = forked_train.run(TRAIN, args, folder, env, timeout=1200)
+        assert result.returncode == 0, (result.stdout + result.stderr)[-3000:]
+
+    with ThreadPoolExecutor(PARALLEL) as pool:
+        list(pool.map(train, pending))
     runs = MlflowClient(tracking_uri(folder)).search_runs(experiment_ids=[experiment_id(folder)])
     return {
         (configuration(r.data.params), int(r.data.params["seed"])): r.data.metrics["test/success_rate"] for r in runs
