@@ -13,7 +13,7 @@ from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from ideas import mpi
-from ideas.command_line import CommandLine, command_line_problem, composed, output_dir_problem
+from ideas.command_line import CommandLine, command_line_problem, composed
 from ideas.exit_codes import EXIT_BAD_INPUT
 from ideas.failures import first_line
 from ideas.hyperparameters import ConfigError
@@ -62,7 +62,7 @@ def preflight(argv: list[str], config_dir: Path) -> Preflight:
     cmd = CommandLine.parse(argv)
     if cmd.foreign:
         return Preflight()
-    problem = command_line_problem(cmd, config_dir) or output_dir_problem(cmd)
+    problem = command_line_problem(cmd, config_dir)
     if problem:
         raise ConfigError(problem)
     config = composed(cmd, config_dir)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import re
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -115,24 +116,43 @@ def _parse(override: str) -> Any:
 
 
 def command_line_problem(cmd: CommandLine, config_dir: Path) -> str | None:
-    """One line for a command line that Hydra would misread or that would write in the wrong place, else None.
+    """The message of the first of :data:`COMMAND_LINE_CHECKS` that finds a problem with ``cmd``, else None: a
+    command line Hydra would misread or that would write in the wrong place.
 
     Raises:
         ConfigError: an override Hydra's grammar cannot read.
     """
+    return next((message for check in COMMAND_LINE_CHECKS if (message := check(cmd, config_dir)) is not None), None)
+
+
+def output_dirs_problem(cmd: CommandLine, config_dir: Path) -> str | None:
+    """One line if ``hydra.run.dir`` or ``hydra.sweep.dir`` is given and names no folder that could be created."""
     values = cmd.values()
-    for key in OUTPUT_DIRS:
-        problem = directory_problem(key, values[key]) if key in values else None
-        if problem:
-            return problem
-    if str(values.get("hydra.job.chdir")).lower() == "true":
-        return (
-            "hydra.job.chdir=true is not supported: a run writes into its run directory without changing the "
-            "working directory, so relative paths (the MLflow store, resume=) mean what they say; drop it"
-        )
-    if cmd.multirun and "resume" in values:
+    return next((p for key in OUTPUT_DIRS if key in values and (p := directory_problem(key, values[key]))), None)
+
+
+def chdir_problem(cmd: CommandLine, config_dir: Path) -> str | None:
+    """One line for ``hydra.job.chdir=true``, which would change what relative paths mean."""
+    if str(cmd.values().get("hydra.job.chdir")).lower() != "true":
+        return None
+    return (
+        "hydra.job.chdir=true is not supported: a run writes into its run directory without changing the "
+        "working directory, so relative paths (the MLflow store, resume=) mean what they say; drop it"
+    )
+
+
+def resumed_sweep_problem(cmd: CommandLine, config_dir: Path) -> str | None:
+    """One line for ``resume=`` in a sweep."""
+    if cmd.multirun and "resume" in cmd.values():
         return "resume= continues one run and cannot be part of a sweep; drop -m"
-    return next((group_problem(g, values[g], config_dir) for g in config_groups(config_dir) if g in values), None)
+    return None
+
+
+def groups_problem(cmd: CommandLine, config_dir: Path) -> str | None:
+    """One line for the first config group given no single option (``null``, or a list)."""
+    values = cmd.values()
+    given = (group for group in config_groups(config_dir) if group in values)
+    return next((p for group in given if (p := group_problem(group, values[group], config_dir))), None)
 
 
 def directory_problem(key: str, value: Any) -> str | None:
@@ -164,7 +184,7 @@ def group_problem(group: str, value: Any, config_dir: Path) -> str | None:
     return None
 
 
-def output_dir_problem(cmd: CommandLine) -> str | None:
+def output_dir_problem(cmd: CommandLine, config_dir: Path) -> str | None:
     """One line if Hydra could not create its output folder (``hydra.run.dir``, or ``hydra.sweep.dir`` with
     ``-m``; by default ``./outputs`` or ``./multirun``), else None."""
     key = "hydra.sweep.dir" if cmd.multirun else "hydra.run.dir"
@@ -174,6 +194,15 @@ def output_dir_problem(cmd: CommandLine) -> str | None:
     if blocker is None:
         return None
     return f"output directory {target} cannot be created ({blocker} is not writable); choose one with {key}=<dir>"
+
+
+COMMAND_LINE_CHECKS: tuple[Callable[[CommandLine, Path], str | None], ...] = (
+    output_dirs_problem,
+    chdir_problem,
+    resumed_sweep_problem,
+    groups_problem,
+    output_dir_problem,
+)
 
 
 def composed(cmd: CommandLine, config_dir: Path) -> dict[str, Any]:

@@ -75,6 +75,8 @@ BAD_INPUT = [
     ("algorithm.norm_clip=inf", "error: algorithm.norm_clip=inf is out of range: expected a float in (0, inf)"),
     ("algorithm=null", "error: algorithm=null leaves the run without an algorithm; choose one of sac, variance_sac"),
     ("algorithm=[sac,variance_sac]", "error: algorithm=[sac,variance_sac] selects several options at once"),
+    ("algorithm=sac env=null", "error: env=null leaves the run without an env; choose one of"),
+    ("algorithm=sac env=[FetchReach,AntReach]", "error: env=[FetchReach,AntReach] selects several options at once"),
     ("--cfg job algorithm=nope", "error: unknown algorithm 'nope'; available: sac, variance_sac"),
     ("mlflow.experiment=" + "e" * 501, "error: mlflow.experiment is 501 characters long, more than the 500"),
     ("hydra.run.dir={tmp}/ünï", "error: bad override syntax in 'hydra.run.dir={tmp}/ünï'"),
