@@ -11,6 +11,7 @@ Tests of what a fresh interpreter does before those imports (the fast refusals) 
 from __future__ import annotations
 
 import atexit
+import contextlib
 import multiprocessing
 import os
 import runpy
@@ -18,7 +19,8 @@ import subprocess
 import sys
 import tempfile
 import traceback
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
+from multiprocessing import forkserver
 from pathlib import Path
 
 PRELOAD = [
@@ -33,15 +35,32 @@ PRELOAD = [
     "ideas.algorithms.sac",
     "ideas.algorithms.variance_sac",
 ]
+ENVIRONMENT = dict(os.environ)  # as the test process started: the server imports under it, whatever a test changed
 _context: multiprocessing.context.ForkServerContext | None = None
 
 
 def _fork_server() -> multiprocessing.context.ForkServerContext:
     global _context
     if _context is None:
-        _context = multiprocessing.get_context("forkserver")
-        _context.set_forkserver_preload(PRELOAD)
+        context = multiprocessing.get_context("forkserver")
+        context.set_forkserver_preload(PRELOAD)
+        with _environment(ENVIRONMENT):
+            forkserver.ensure_running()
+        _context = context
     return _context
+
+
+@contextlib.contextmanager
+def _environment(env: Mapping[str, str]) -> Iterator[None]:
+    """``os.environ`` set to ``env`` inside the block, and back afterwards."""
+    saved = dict(os.environ)
+    os.environ.clear()
+    os.environ.update(env)
+    try:
+        yield
+    finally:
+        os.environ.clear()
+        os.environ.update(saved)
 
 
 def run(
