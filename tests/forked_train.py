@@ -3,9 +3,10 @@
 A tiny run costs ~11 s of CPU as a fresh interpreter, most of it importing torch (and its compiler stack, which
 the optimisers load), MLflow, Hydra, MuJoCo and matplotlib. :func:`run` starts the script instead in a child of
 a multiprocessing fork server that imported them once (per test process): the child is a new process, as with
-``subprocess``, with its own working directory, environment, argv and output files, and runs the script as
-``__main__`` exactly as the interpreter would, including the exit handlers (MLflow ends a forgotten run there).
-Tests of what a fresh interpreter does before those imports (the fast refusals) start one of their own.
+``subprocess``, with its own working directory, environment, argv and output files; it runs the script as
+``__main__``, ends with the interpreter's exit status for ``SystemExit`` and uncaught exceptions, and runs the exit
+handlers (MLflow ends a forgotten run there). Tests of what a fresh interpreter does (the fast refusals before
+those imports, signals and their exit statuses) start one of their own.
 """
 
 from __future__ import annotations
@@ -71,7 +72,7 @@ def run(
     Raises:
         subprocess.TimeoutExpired: the run took longer than ``timeout`` seconds (it is killed).
     """
-    out, err = (Path(tempfile.mkstemp(prefix="forked-train-", suffix=f".{name}")[1]) for name in ("out", "err"))
+    out, err = (_output_file(name) for name in ("out", "err"))
     child = _fork_server().Process(target=_main, args=(str(script), list(args), str(cwd), dict(env), out, err))
     child.start()
     child.join(timeout)
@@ -86,6 +87,13 @@ def run(
     finally:
         out.unlink(missing_ok=True)
         err.unlink(missing_ok=True)
+
+
+def _output_file(name: str) -> Path:
+    """A new empty file outside the test's folders, for the child's stdout or stderr."""
+    fd, path = tempfile.mkstemp(prefix="forked-train-", suffix=f".{name}")
+    os.close(fd)
+    return Path(path)
 
 
 def _main(script: str, args: list[str], cwd: str, env: dict[str, str], out: Path, err: Path) -> None:
