@@ -16,7 +16,7 @@ from ideas.checkpoint import CheckpointWriteError, TrainingCheckpoint, unchecked
 from ideas.hyperparameters import ConfigError
 from ideas.inspection import inspected_run
 from ideas.runner import interrupted_message, trained_run
-from tests.conftest import ROOT, TINY, TRAIN, experiment_id, run_train, tracking_uri
+from tests.conftest import TINY, TRAIN, experiment_id, run_train, tracking_uri
 
 RUN = (
     "n_epochs=4",
@@ -181,17 +181,7 @@ def test_missing_or_corrupt_resume_target_is_one_line(tmp_path):
 
 
 def test_nan_loss_stops_with_the_epoch_and_keeps_the_last_good_checkpoint(tmp_path):
-    plugin = "algorithm.plugin=tests.mpi_programs.failing_plugin:NanInSecondEpoch"
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    cmd = [
-        sys.executable,
-        str(TRAIN),
-        plugin,
-        *RUN,
-        f"mlflow.tracking_uri={tracking_uri(tmp_path)}",
-        f"hydra.run.dir={tmp_path / 'out'}",
-    ]
-    result = subprocess.run(cmd, capture_output=True, text=True, timeout=300, cwd=tmp_path, env=env)
+    result = run_train(tmp_path, "algorithm.plugin=tests.mpi_programs.failing_plugin:NanInSecondEpoch", *RUN)
     assert result.returncode != 0
     assert "training diverged in epoch 2: train/critic_loss is not finite" in result.stderr
     assert only_run(tmp_path).info.status == "FAILED"
@@ -199,11 +189,7 @@ def test_nan_loss_stops_with_the_epoch_and_keeps_the_last_good_checkpoint(tmp_pa
 
 
 def test_a_run_diverging_before_its_first_checkpoint_says_there_is_none(tmp_path):
-    plugin = "algorithm.plugin=tests.mpi_programs.failing_plugin:NanInFirstEpoch"
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    cmd = [sys.executable, str(TRAIN), plugin, *RUN, f"mlflow.tracking_uri={tracking_uri(tmp_path)}",
-           f"hydra.run.dir={tmp_path / 'out'}"]
-    result = subprocess.run(cmd, capture_output=True, text=True, timeout=300, cwd=tmp_path, env=env)
+    result = run_train(tmp_path, "algorithm.plugin=tests.mpi_programs.failing_plugin:NanInFirstEpoch", *RUN)
     assert result.returncode == 3
     errors = [line for line in result.stderr.splitlines() if line.startswith("error:")]
     assert errors == ["error: training diverged in epoch 1: train/critic_loss is not finite; no checkpoint was "

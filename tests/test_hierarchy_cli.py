@@ -3,13 +3,10 @@ exact resume after kill -9, the hierarchy keys in --help and as params, bad comb
 
 from __future__ import annotations
 
-import subprocess
-import sys
-
 import pytest
 from mlflow.tracking import MlflowClient
 
-from tests.conftest import TINY, TRAIN, experiment_id, run_train, tracking_uri
+from tests.conftest import TINY, experiment_id, run_train, tracking_uri
 from tests.test_checkpoint import RUN, kill_in_epoch_3, metrics_by_key, only_run
 from tests.test_mpi import mpiexec, train_args
 
@@ -46,7 +43,7 @@ def test_two_workers_train_two_levels_in_one_run_with_identical_parameters(tmp_p
 
 
 def test_help_lists_the_hierarchy_keys_and_the_per_level_syntax(tmp_path):
-    result = subprocess.run([sys.executable, str(TRAIN), "--help"], capture_output=True, text=True, timeout=120)
+    result = run_train(tmp_path, "--help")
     assert result.returncode == 0, result.stderr
     assert "hierarchy.levels=1" in result.stdout and "hierarchy.subgoal_test_rate=0.3" in result.stdout
     assert "+hierarchy.algorithm.level<i>.<key>=<value>" in result.stdout
