@@ -88,12 +88,13 @@ def run_seed(args: argparse.Namespace, seed: int, turn: int) -> dict[str, tuple[
 def stop_all_if_one_failed(processes: dict[str, TrainingProcess], seed: int) -> None:
     """Stop every run and exit with one line if a run ended on its own with an error (a bad override, a crash):
     a table without it would compare nothing."""
-    failed = next(((label, p.failure()) for label, p in processes.items() if p.failure()), None)
-    if failed is None:
+    failures = {label: failure for label, p in processes.items() if (failure := p.failure())}
+    if not failures:
         return
     for process in processes.values():
         process.stop()
-    raise SystemExit(f"error: {failed[0]!r}, seed {seed}: {failed[1]}")
+    label, failure = next(iter(failures.items()))
+    raise SystemExit(f"error: {label!r}, seed {seed}: {failure}")
 
 
 def rates(process: TrainingProcess) -> tuple[float, float]:

@@ -86,12 +86,14 @@ def tracking_uri(tmp_path: Path) -> str:
 
 @functools.cache
 def _empty_store() -> Path:
-    """An SQLite MLflow store with its tables created and nothing in them, built once per test process."""
-    from mlflow.tracking import MlflowClient
+    """An SQLite MLflow store with its tables created and nothing in them, built once per test process the way a
+    run builds a missing one."""
+    from ideas.tracking import store_lock
 
     folder = Path(tempfile.mkdtemp(prefix="ideas-empty-store-"))
     atexit.register(shutil.rmtree, folder, ignore_errors=True)
-    MlflowClient(f"sqlite:///{folder / 'mlflow.db'}").search_experiments()  # runs MLflow's migrations
+    with store_lock(f"sqlite:///{folder / 'mlflow.db'}"):
+        pass
     return folder / "mlflow.db"
 
 
