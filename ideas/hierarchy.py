@@ -246,7 +246,6 @@ def level_spaces(env: Any, settings: HierarchySettings) -> list[LevelSpace]:
 
     dt = float(getattr(env.unwrapped, "dt", 1.0))
     horizons = settings.horizons(env.spec.max_episode_steps)
-    offset = np.asarray(settings.subgoal_offset, np.float32) if settings.subgoal_offset else None
     boxes = [(env.action_space.low, env.action_space.high)]
     if settings.levels > 1:
         boxes += [goal_box(env)] * (settings.levels - 1)
@@ -254,6 +253,19 @@ def level_spaces(env: Any, settings: HierarchySettings) -> list[LevelSpace]:
     steps = [int(np.prod(horizons[:i])) for i in range(settings.levels)]
     return [
         LevelSpace(i, settings.levels, obs_dim, goal_dim, np.asarray(low, np.float32), np.asarray(high, np.float32),
-                   horizons[i], reward_fn, dt * steps[i], steps[i], offset if i > 0 else None)
+                   horizons[i], reward_fn, dt * steps[i], steps[i], level_offset(settings, steps, i))
         for i, (low, high) in enumerate(boxes)
     ]
+
+
+def level_offset(settings: HierarchySettings, steps: list[int], level: int) -> np.ndarray | None:
+    """The largest offset, (goal_dim,), of a subgoal that ``level`` proposes, or None (the bottom, or subgoals
+    anywhere in the goal box).
+
+    ``hierarchy.subgoal_offset`` is level 1's, for a subgoal of ``time_scales[0]`` env steps; a level higher up
+    proposes subgoals for a level below that acts ``steps[level] / steps[1]`` times as long, and its offsets grow
+    by that factor, as far as a walker gets in that time (``steps``: env steps per action of each level).
+    """
+    if level == 0 or not settings.subgoal_offset:
+        return None
+    return np.asarray(settings.subgoal_offset, np.float32) * np.float32(steps[level] / steps[1])

@@ -32,8 +32,9 @@ class HierarchySettings:
         0.1, "std of the Gaussian noise on a training subgoal, in the policy's [-1, 1] units", low=0.0
     )
     subgoal_offset: tuple[float, ...] = hyper(
-        (), "largest offset of a subgoal from where it is proposed, per goal coordinate (empty: anywhere in the "
-        "env's goal box, as HAC)", low=0.0, low_open=True,
+        (), "largest offset of a level-1 subgoal from where it is proposed, per goal coordinate; a level higher up "
+        "scales it by its env steps per subgoal over level 1's (empty: anywhere in the env's goal box, as HAC)",
+        low=0.0, low_open=True,
     )
     hindsight_windows: int = hyper(
         0, "extra hindsight action transitions per subgoal of each level above the bottom: its attempt replayed "

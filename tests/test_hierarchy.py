@@ -357,3 +357,19 @@ def test_bad_hierarchy_settings_are_one_line(overrides, message):
 def test_subgoal_offsets_of_another_size_than_the_goal_are_one_line():
     with pytest.raises(ConfigError, match=re.escape("the env's goal has 3 coordinates: give one offset per")):
         compose_spec(*TINY, "hierarchy.levels=2", "hierarchy.time_scales=[25]", "hierarchy.subgoal_offset=[0.1,0.1]")
+
+
+def test_subgoal_offsets_grow_with_the_env_steps_a_levels_subgoal_spans():
+    hp = parse(SACHyperparameters, {"hidden": (8,), "batch_size": 4, "her_k": 0, "buffer_size": 64}, "algorithm")
+    point_line.make()
+
+    def make() -> gym.Env:
+        return gym.make(point_line.ID, max_episode_steps=8)
+
+    hierarchy = HierarchySettings(3, (2, 2), 0.0, subgoal_offset=(0.1,))
+    trainer = build_trainer(SAC, make, [hp, hp, hp], parse(RunSettings, RUN | {"epoch_steps": 8}, ""), hierarchy)
+    bottom, middle, top = (level.space for level in trainer.agent.levels)
+    assert bottom.subgoal_offset is None
+    np.testing.assert_allclose(middle.subgoal_offset, [0.1])  # subgoals of 2 env steps
+    np.testing.assert_allclose(top.subgoal_offset, [0.2])  # subgoals of 2 x 2 env steps: twice as far
+    np.testing.assert_allclose(top.subgoal(np.array([1.0], np.float32), np.array([0.5], np.float32)), [0.7])

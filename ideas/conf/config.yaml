@@ -27,7 +27,7 @@ hierarchy:                 # HAC levels (ideas/hierarchy.py); an env's config ma
   time_scales: []          # actions of the level below per subgoal, one per level above the bottom, bottom-up: [25]
   subgoal_test_rate: 0.3   # levels below try a subgoal without exploration noise; a miss costs the proposer -H (H: its subgoals per attempt)
   subgoal_noise: 0.1       # std of the Gaussian noise on training subgoals (policy units, [-1, 1])
-  subgoal_offset: []       # per goal coordinate, how far from the achieved goal a subgoal may be; []: anywhere
+  subgoal_offset: []       # per goal coordinate, how far from the achieved goal a level-1 subgoal may be (higher levels: scaled by their env steps per subgoal); []: anywhere
   hindsight_windows: 0     # an upper level also learns from its attempts cut at that many later steps; 0: HAC's
   algorithm: {}            # per-level algorithm keys: +hierarchy.algorithm.level1.lam=0.1 (level0 = bottom)
 early_stop:
