@@ -98,7 +98,8 @@ def resume_overrides(cmd: CommandLine, run_dir: Path) -> list[str]:
 
 def validate(config: dict[str, Any], overrides: list[str]) -> ValidatedRun:
     """Every check of a composed config before anything starts (no env, no MLflow run, nothing written
-    but a probe file): settings and resume target first, then :data:`RUN_CHECKS` in order.
+    but a probe file): the resume target, the settings (:func:`ideas.config.load_spec`, which ends with
+    :data:`ideas.config.SPEC_CHECKS`), then :data:`RUN_CHECKS` in order.
 
     A relative SQLite store is made absolute here, so the run records where its store is.
 

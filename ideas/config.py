@@ -5,7 +5,7 @@ Importing this module is light (no torch, gymnasium or MLflow): the command line
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -16,6 +16,7 @@ from ideas.hyperparameters import ConfigError, flatten, parse
 from ideas.settings import RunSettings
 
 if TYPE_CHECKING:
+    from ideas.envs.registry import EnvEntry
     from ideas.framework import Framework
 
 CONFIG_DIR = Path(__file__).resolve().parent / "conf"  # the one config folder; installed with the package
@@ -39,6 +40,18 @@ class RunSpec:
     def algorithm(self) -> type[Framework]:
         """The plugin class (imported on first use: torch)."""
         return algorithms.load(self.algorithm_name, self.algorithm_plugin)
+
+    @property
+    def env_entry(self) -> EnvEntry:
+        """The env's registry entry: its parameters, sizes and episode length (importing it imports gymnasium)."""
+        from ideas.envs import registry
+
+        return registry.entry(self.env_name)
+
+    @property
+    def horizons(self) -> tuple[int, ...]:
+        """Actions per attempt of each level, bottom-up (one level: the env's episode)."""
+        return self.hierarchy.horizons(self.env_entry.horizon(self.env_params))
 
     def params(self, world_size: int) -> dict[str, Any]:
         """The whole resolved config as ``{dotted key: value}``, keys as typed on the command line; the
@@ -69,7 +82,8 @@ class RunSpec:
 
 
 def load_spec(cfg: dict[str, Any]) -> RunSpec:
-    """Validate a composed config (a plain dict, interpolations resolved).
+    """Validate a composed config (a plain dict, interpolations resolved): every key parsed against its
+    declaration, then :data:`SPEC_CHECKS` in order.
 
     The run's own settings and a built-in plugin's are checked before the plugin and the env are imported
     (torch, gymnasium).
@@ -92,16 +106,14 @@ def load_spec(cfg: dict[str, Any]) -> RunSpec:
     if not isinstance(env_name, str):
         raise ConfigError("env.name is missing; choose a group option such as env=FetchReach")
     from ideas.envs import registry
-    from ideas.memory_budget import check_memory
 
-    env_entry = registry.entry(env_name)
-    env_params = parse(env_entry.Parameters, env_cfg, "env")
-    _check_schedule(run, hp, env_entry.horizon(env_params))
-    horizons = hierarchy.horizons(env_entry.horizon(env_params))
-    hierarchy.check_goal_size(env_entry.sizes(env_params).goal)
+    env_params = parse(registry.entry(env_name).Parameters, env_cfg, "env")
     level_hps = level_hyperparameters(declared, hp, level_overrides, hierarchy.levels)
-    check_memory(run, algorithms.load(name, plugin), level_hps, env_entry, env_params, horizons)
-    return RunSpec(run, name, plugin, hp, env_name, env_params, hierarchy, level_hps)
+    spec = RunSpec(run, name, plugin, hp, env_name, env_params, hierarchy, level_hps)
+    problem = next((message for check in SPEC_CHECKS if (message := check(spec)) is not None), None)
+    if problem:
+        raise ConfigError(problem)
+    return spec
 
 
 def spec_from_overrides(overrides: Sequence[str] = (), config_dir: Path = CONFIG_DIR) -> RunSpec:
@@ -124,15 +136,49 @@ def _group(cfg: dict[str, Any], name: str) -> dict[str, Any]:
     return group
 
 
-def _check_schedule(run: RunSettings, hp: Any, horizon: int) -> None:
-    if run.epoch_steps % horizon != 0:
-        fix = max(horizon, run.epoch_steps // horizon * horizon)
-        raise ConfigError(
-            f"epoch_steps={run.epoch_steps} must be a multiple of the episode length {horizon} "
-            f"(env.max_episode_steps); try epoch_steps={fix}"
-        )
-    if hp.batch_size > hp.buffer_size:
-        raise ConfigError(
-            f"algorithm.batch_size={hp.batch_size} exceeds algorithm.buffer_size={hp.buffer_size}; "
-            "lower the batch size or enlarge the buffer"
-        )
+def schedule_problem(spec: RunSpec) -> str | None:
+    """One line if an epoch is not a whole number of episodes."""
+    horizon, steps = spec.env_entry.horizon(spec.env_params), spec.run.epoch_steps
+    if steps % horizon == 0:
+        return None
+    return (
+        f"epoch_steps={steps} must be a multiple of the episode length {horizon} (env.max_episode_steps); "
+        f"try epoch_steps={max(horizon, steps // horizon * horizon)}"
+    )
+
+
+def batch_problem(spec: RunSpec) -> str | None:
+    """One line if a batch would not fit in the replay buffer."""
+    hp = spec.algorithm_hp
+    if hp.batch_size <= hp.buffer_size:
+        return None
+    return (
+        f"algorithm.batch_size={hp.batch_size} exceeds algorithm.buffer_size={hp.buffer_size}; "
+        "lower the batch size or enlarge the buffer"
+    )
+
+
+def time_scales_problem(spec: RunSpec) -> str | None:
+    """One line if the episode is no whole number of the top level's subgoals (see ``HierarchySettings``)."""
+    return spec.hierarchy.horizons_problem(spec.env_entry.horizon(spec.env_params))
+
+
+def goal_size_problem(spec: RunSpec) -> str | None:
+    """One line if the subgoal offsets are not one per coordinate of the env's goal."""
+    return spec.hierarchy.goal_size_problem(spec.env_entry.sizes(spec.env_params).goal)
+
+
+def memory_problem(spec: RunSpec) -> str | None:
+    """One line if the run's replay buffers and networks cannot fit in memory (see :mod:`ideas.memory_budget`)."""
+    from ideas.memory_budget import memory_problem as beyond_memory
+
+    return beyond_memory(spec)
+
+
+SPEC_CHECKS: tuple[Callable[[RunSpec], str | None], ...] = (
+    schedule_problem,
+    batch_problem,
+    time_scales_problem,
+    goal_size_problem,
+    memory_problem,
+)

@@ -4,6 +4,7 @@ per-level overrides of the plugin's ``algorithm.*`` keys; declared and validated
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -59,44 +60,47 @@ class HierarchySettings:
                 f"{self.time_scales[0] - 1} later start steps; choose {key} <= {self.time_scales[0] - 1}"
             )
 
-    def check_goal_size(self, goal_dim: int) -> None:
-        """Subgoal offsets, if given, one per coordinate of the env's goal (``goal_dim``, from its parameters).
+    def goal_size_problem(self, goal_dim: int) -> str | None:
+        """One line unless the subgoal offsets, if given, are one per coordinate of the env's goal (``goal_dim``)."""
+        if self.levels == 1 or not self.subgoal_offset or len(self.subgoal_offset) == goal_dim:
+            return None
+        return (
+            f"hierarchy.subgoal_offset={list(self.subgoal_offset)} has {len(self.subgoal_offset)} value(s); "
+            f"the env's goal has {goal_dim} coordinates: give one offset per coordinate, or "
+            f"hierarchy.subgoal_offset=[] for subgoals anywhere in the goal box"
+        )
 
-        Raises:
-            ConfigError: another number of offsets.
-        """
-        if self.levels > 1 and self.subgoal_offset and len(self.subgoal_offset) != goal_dim:
-            raise ConfigError(
-                f"hierarchy.subgoal_offset={list(self.subgoal_offset)} has {len(self.subgoal_offset)} value(s); "
-                f"the env's goal has {goal_dim} coordinates: give one offset per coordinate, or "
-                f"hierarchy.subgoal_offset=[] for subgoals anywhere in the goal box"
+    def horizons_problem(self, episode_steps: int) -> str | None:
+        """One line if an env episode of ``episode_steps`` steps is not a whole number of the top level's
+        subgoals, or if hindsight windows are given to a top level that proposes one subgoal per episode (its
+        windows would hold none)."""
+        product = math.prod(self.time_scales)
+        if episode_steps % product:
+            return (
+                f"hierarchy.time_scales={list(self.time_scales)}: the episode of {episode_steps} steps is not a "
+                f"whole number of top-level subgoals of {product} steps; choose time scales whose product "
+                f"divides {episode_steps} (or set env.max_episode_steps)"
             )
+        if self.levels > 1 and self.hindsight_windows and episode_steps == product:
+            return (
+                f"hierarchy.hindsight_windows={self.hindsight_windows}: with hierarchy.time_scales="
+                f"{list(self.time_scales)} the top level proposes one subgoal per episode of {episode_steps} steps, "
+                f"so a window holds no subgoal; set hierarchy.hindsight_windows=0 or shorter time scales"
+            )
+        return None
 
     def horizons(self, episode_steps: int) -> tuple[int, ...]:
         """Actions per attempt of each level, bottom-up, for an env episode of ``episode_steps`` steps.
 
         Raises:
-            ConfigError: the episode is not a whole number of the top level's subgoals, or hindsight windows
-                for a top level that proposes one subgoal per episode (its windows would hold none).
+            ConfigError: :meth:`horizons_problem`'s.
         """
-        product = 1
-        for h in self.time_scales:
-            product *= h
-        if episode_steps % product:
-            raise ConfigError(
-                f"hierarchy.time_scales={list(self.time_scales)}: the episode of {episode_steps} steps is not a "
-                f"whole number of top-level subgoals of {product} steps; choose time scales whose product "
-                f"divides {episode_steps} (or set env.max_episode_steps)"
-            )
+        problem = self.horizons_problem(episode_steps)
+        if problem:
+            raise ConfigError(problem)
         if self.levels == 1:
             return (episode_steps,)
-        if self.hindsight_windows and episode_steps == product:
-            raise ConfigError(
-                f"hierarchy.hindsight_windows={self.hindsight_windows}: with hierarchy.time_scales="
-                f"{list(self.time_scales)} the top level proposes one subgoal per episode of {episode_steps} steps, "
-                f"so a window holds no subgoal; set hierarchy.hindsight_windows=0 or shorter time scales"
-            )
-        return (*self.time_scales, episode_steps // product)
+        return (*self.time_scales, episode_steps // math.prod(self.time_scales))
 
 
 def parse_hierarchy(values: Mapping[str, Any]) -> tuple[HierarchySettings, dict[int, dict[str, Any]]]:

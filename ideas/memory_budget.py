@@ -18,10 +18,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ideas.envs.registry import EnvEntry, SpaceSizes
-from ideas.hyperparameters import ConfigError
-from ideas.settings import RunSettings
 
 if TYPE_CHECKING:
+    from ideas.config import RunSpec
     from ideas.framework import Framework
 
 FLOAT32 = 4
@@ -135,59 +134,45 @@ def human(n: float) -> str:
     return f"{n:.3g} {units[power]}"
 
 
-def check_memory(run: RunSettings, plugin: type[Framework], hps: Sequence[Any], env_entry: EnvEntry,
-                 env_params: Any, horizons: Sequence[int] = ()) -> None:
-    """Refuse a run whose replay buffers and ``plugin``'s networks (every level's, see :func:`estimate`) cannot
-    fit in this machine's available memory (with ``device=cuda`` the networks count against the GPU's instead).
-
-    Raises:
-        ConfigError: one line naming the sizes, the memory available and the setting to lower.
-    """
-    layout = _Layout(tuple(hps), env_entry, env_params, tuple(horizons) or (env_entry.horizon(env_params),))
-    need = estimate(plugin, layout.hps, env_entry, env_params, layout.horizons)
-    on_gpu = run.device != "cpu"
-    host = MemoryNeed(need.replay, 0 if on_gpu else need.networks)
-    _refuse_beyond(host, local_workers(), available_memory(), "this machine", layout)
-    if on_gpu:
-        _refuse_beyond(MemoryNeed(0, need.networks), 1, gpu_memory(), "the GPU", layout)
+def memory_problem(spec: RunSpec) -> str | None:
+    """One line if the run's replay buffers and its plugin's networks (every level's, see :func:`estimate`)
+    cannot fit in this machine's available memory (with ``device=cuda`` the networks count against the GPU's
+    instead): the sizes, the memory available and the setting to lower."""
+    need = estimate(spec.algorithm, spec.level_hps, spec.env_entry, spec.env_params, spec.horizons)
+    if spec.run.device == "cpu":
+        return _beyond(need, local_workers(), available_memory(), "this machine", spec)
+    host, gpu = MemoryNeed(need.replay, 0), MemoryNeed(0, need.networks)
+    return _beyond(host, local_workers(), available_memory(), "this machine", spec) or _beyond(
+        gpu, 1, gpu_memory(), "the GPU", spec
+    )
 
 
-@dataclass(frozen=True)
-class _Layout:
-    """What the estimate was made of: every level's hyperparameters and horizon, the env and its parameters."""
-
-    hps: tuple[Any, ...]
-    env_entry: EnvEntry
-    env_params: Any
-    horizons: tuple[int, ...]
-
-
-def _refuse_beyond(need: MemoryNeed, workers: int, available: int | None, where: str, layout: _Layout) -> None:
+def _beyond(need: MemoryNeed, workers: int, available: int | None, where: str, spec: RunSpec) -> str | None:
     if available is None or workers * need.total <= available:
-        return
+        return None
     named = (("replay buffer", need.replay), ("networks", need.networks))
     parts = ", ".join(f"{name} {human(size)}" for name, size in named if size)
     each = f" for each of {workers} workers on this machine" if workers > 1 else ""
-    key, fix = _culprit(need, available // workers, layout)
-    raise ConfigError(
+    key, fix = _culprit(need, available // workers, spec)
+    return (
         f"{key} needs at least {human(workers * need.total)} of memory ({parts}{each}), but {where} has "
         f"{human(available)} available; {fix}"
     )
 
 
-def _culprit(need: MemoryNeed, budget: int, layout: _Layout) -> tuple[str, str]:
+def _culprit(need: MemoryNeed, budget: int, spec: RunSpec) -> tuple[str, str]:
     """The setting behind the larger part, and how to lower it: for the buffers, to the largest size (in whole
     bottom-level episodes) that fits ``budget`` bytes beside the networks."""
-    bottom = layout.hps[0]
+    bottom = spec.level_hps[0]
     if need.networks >= need.replay:
         return f"algorithm.hidden={list(bottom.hidden)}", "use narrower layers"
     key = f"algorithm.buffer_size={bottom.buffer_size}"
-    sizes = layout.env_entry.sizes(layout.env_params)
+    sizes = spec.env_entry.sizes(spec.env_params)
     per_transition = 0.0  # bytes per unit of buffer_size, every level's buffer together
-    for index, horizon in enumerate(layout.horizons):
+    for index, horizon in enumerate(spec.horizons):
         level = level_sizes(sizes, index)
         per_transition += replay_bytes(horizon, horizon, level) / horizon + (penalty_bytes(1, level) if index else 0)
-    episode = layout.horizons[0]
+    episode = spec.horizons[0]
     fits = int(max(0, budget - need.networks) // (per_transition * episode)) * episode
     if fits == 0:
         return key, "not even one episode fits: free memory first"

@@ -1,6 +1,7 @@
 """The memory a run needs is estimated from its config and refused in one line when the machine lacks it."""
 
 import dataclasses
+import re
 
 import numpy as np
 import pytest
@@ -11,7 +12,7 @@ from ideas.algorithms.sac import SAC
 from ideas.envs.registry import ENVS, SpaceSizes, make_env
 from ideas.her import HerReplayBuffer
 from ideas.hyperparameters import ConfigError
-from ideas.memory_budget import check_memory, estimate, replay_bytes
+from ideas.memory_budget import estimate, memory_problem, replay_bytes
 from ideas.runner import trainer_for
 from tests.conftest import compose_spec, make_level, run_train
 
@@ -96,9 +97,9 @@ def test_every_worker_on_the_machine_needs_its_own_buffer(machine, monkeypatch):
 def test_with_cuda_the_networks_count_against_the_gpu(machine, monkeypatch):
     monkeypatch.setattr(memory_budget, "gpu_memory", lambda: GIB)
     spec = compose_spec("algorithm.hidden=[10000,10000]")  # 5.3 GiB of networks: fit the host, not a 1 GiB GPU
-    on_gpu = dataclasses.replace(spec.run, device="cuda")
-    with pytest.raises(ConfigError, match=r"^algorithm\.hidden=\[10000, 10000\] needs at least .*, but the GPU has 1"):
-        check_memory(on_gpu, spec.algorithm, spec.level_hps, ENVS[spec.env_name], spec.env_params)
+    on_gpu = dataclasses.replace(spec, run=dataclasses.replace(spec.run, device="cuda"))
+    problem = memory_problem(on_gpu)
+    assert re.match(r"algorithm\.hidden=\[10000, 10000\] needs at least .*, but the GPU has 1", problem), problem
 
 
 def test_available_memory_is_meminfo_capped_by_the_cgroup_limit(tmp_path, monkeypatch):
