@@ -119,10 +119,15 @@ def validate(config: dict[str, Any], overrides: list[str]) -> ValidatedRun:
 
         config, resumed = prepare(config, overrides)
     run = ValidatedRun(load_spec(config), config, resumed)
-    problem = mpi.broadcast(first_problem(run) if mpi.is_root() else None)  # rank 0 checks, every rank answers
+    raise_on_every_rank(first_problem(run) if mpi.is_root() else None)  # rank 0 checks, every rank answers
+    return run
+
+
+def raise_on_every_rank(problem: str | None) -> None:
+    """Raise rank 0's ``problem`` (None: none) as a ConfigError on every rank."""
+    problem = mpi.broadcast(problem)
     if problem:
         raise ConfigError(problem)
-    return run
 
 
 def first_problem(run: ValidatedRun) -> str | None:
@@ -251,9 +256,7 @@ def claim_on_root(output_dir: Path, resuming: bool) -> IO[str] | None:
             lock = claim(output_dir, resuming)
         except ConfigError as exc:
             problem = str(exc)
-    problem = mpi.broadcast(problem)
-    if problem:
-        raise ConfigError(problem)
+    raise_on_every_rank(problem)
     return lock
 
 

@@ -212,7 +212,6 @@ def composed(cmd: CommandLine, config_dir: Path) -> dict[str, Any]:
     Raises:
         ConfigError: an unknown group option or key, or bad syntax; one line naming the fix.
     """
-    from hydra import compose, initialize_config_dir
     from hydra.errors import HydraException, MissingConfigException
     from omegaconf import OmegaConf
     from omegaconf.errors import OmegaConfBaseException
@@ -220,8 +219,7 @@ def composed(cmd: CommandLine, config_dir: Path) -> dict[str, Any]:
     # Hydra's own keys stay out, except the search path, which can bring config groups (a user's plugin).
     overrides = [first_value(o) for o in cmd.overrides if not o.startswith("hydra.") or o.startswith(SEARCHPATH)]
     try:
-        with initialize_config_dir(config_dir=str(config_dir.resolve()), version_base=None):
-            config = compose("config", overrides=overrides)
+        config = compose_config(config_dir, overrides)
     except MissingConfigException as exc:
         from ideas.algorithm_configs import BASE
 
@@ -238,6 +236,18 @@ def composed(cmd: CommandLine, config_dir: Path) -> dict[str, Any]:
         raise ConfigError(f"{str(exc).splitlines()[0]}; check the interpolations of the overrides") from None
     container.pop("hydra", None)
     return container
+
+
+def compose_config(config_dir: Path, overrides: list[str]) -> Any:
+    """Hydra's composition of ``config_dir``'s ``config.yaml`` with ``overrides``: an OmegaConf ``DictConfig``.
+
+    Raises:
+        HydraException: an override Hydra refuses.
+    """
+    from hydra import compose, initialize_config_dir
+
+    with initialize_config_dir(config_dir=str(config_dir.resolve()), version_base=None):
+        return compose("config", overrides=overrides)
 
 
 def composition_message(first: str, overrides: list[str], config_dir: Path) -> str:
@@ -271,7 +281,6 @@ def composition_message(first: str, overrides: list[str], config_dir: Path) -> s
 
 def option_owners(key: str, overrides: list[str], config_dir: Path) -> list[str]:
     """The options of ``key``'s config group (``algorithm``, ``env``) whose config declares ``key``."""
-    from hydra import compose, initialize_config_dir
     from hydra.errors import HydraException
     from omegaconf import OmegaConf
 
@@ -283,8 +292,7 @@ def option_owners(key: str, overrides: list[str], config_dir: Path) -> list[str]
     owners = []
     for option in options:
         try:
-            with initialize_config_dir(config_dir=str(config_dir.resolve()), version_base=None):
-                config = compose("config", overrides=[*selections, f"{group}={option}"])
+            config = compose_config(config_dir, [*selections, f"{group}={option}"])
         except HydraException:
             continue
         *parents, last = key.lstrip("+~").split(".")

@@ -121,12 +121,11 @@ def spec_from_overrides(overrides: Sequence[str] = (), config_dir: Path = CONFIG
 
     For notebooks, benchmarks and tests: ``spec_from_overrides(["algorithm=variance_sac", "seed=3"])``.
     """
-    from hydra import compose, initialize_config_dir
     from omegaconf import OmegaConf
 
-    with initialize_config_dir(config_dir=str(config_dir), version_base=None):
-        cfg = compose("config", overrides=list(overrides))
-    return load_spec(OmegaConf.to_container(cfg, resolve=True))
+    from ideas.command_line import compose_config
+
+    return load_spec(OmegaConf.to_container(compose_config(config_dir, list(overrides)), resolve=True))
 
 
 def _group(cfg: dict[str, Any], name: str) -> dict[str, Any]:

@@ -102,7 +102,7 @@ def parse(cls: type, values: Mapping[str, Any], prefix: str) -> Any:
         key = dotted(prefix, name)
         if dataclasses.is_dataclass(hints[name]):
             if not isinstance(values[name], Mapping):
-                raise ConfigError(f"{key} must be a group of keys, not {_show(values[name])}")
+                raise ConfigError(f"{key} must be a group of keys, not {typed_text(values[name])}")
             kwargs[name] = parse(hints[name], values[name], key)
         else:
             kwargs[name] = _check(field, hints[name], values[name], key)
@@ -142,7 +142,7 @@ def _check(field: dataclasses.Field, tp: Any, value: Any, key: str) -> Any:
     for item in items:
         if isinstance(item, int | float) and not isinstance(item, bool) and not _in_range(item, meta):
             raise ConfigError(
-                f"{key}={_show(value)} is out of range: expected {allowed_text(field, tp)} ({meta['help']})"
+                f"{key}={typed_text(value)} is out of range: expected {allowed_text(field, tp)} ({meta['help']})"
             )
     return value
 
@@ -178,7 +178,8 @@ def _coerce(tp: Any, value: Any, key: str, field: dataclasses.Field, declared: A
 
 def _type_error(key: str, value: Any, field: dataclasses.Field, declared: Any) -> ConfigError:
     return ConfigError(
-        f"{key}={_show(value)} has the wrong type: expected {allowed_text(field, declared)} ({field.metadata['help']})"
+        f"{key}={typed_text(value)} has the wrong type: expected {allowed_text(field, declared)} "
+        f"({field.metadata['help']})"
     )
 
 
@@ -186,8 +187,10 @@ def _bound(x: float) -> str:
     return str(x) if isinstance(x, int) else f"{x:g}"
 
 
-def _show(value: Any) -> str:
-    if isinstance(value, tuple):
+def typed_text(value: Any) -> str:
+    """A setting as typed on the command line: ``[256,256]`` for a sequence, else ``str``; error messages and
+    the run's logged params show it so."""
+    if isinstance(value, list | tuple):
         return "[" + ",".join(str(v) for v in value) + "]"
     return str(value)
 

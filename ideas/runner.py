@@ -25,6 +25,7 @@ from ideas.config import RunSpec, load_spec
 from ideas.envs.registry import make_env
 from ideas.exit_codes import EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERRUPTED, EXIT_WRITE_FAILED
 from ideas.failures import TrainingDiverged, first_line
+from ideas.hyperparameters import typed_text
 from ideas.learning_curve import plot_success
 from ideas.loop import LoopObserver, LoopState
 from ideas.machine import describe
@@ -33,7 +34,7 @@ from ideas.progress import Progress
 from ideas.rendering import record_episode
 from ideas.resume import Resumption
 from ideas.run_directory import RunDirectoryGone, check_present
-from ideas.tracking import FAILURE_TAG, MlflowTracker, NullTracker, Tracker, mark_run_failed, param_text
+from ideas.tracking import FAILURE_TAG, MlflowTracker, NullTracker, Tracker, mark_run_failed
 from ideas.trainer import Trainer, build_trainer
 
 log = logging.getLogger("ideas")
@@ -208,7 +209,7 @@ class TrainingRun:
         self.tracker.set_tag(f"ideas.machine.from_epoch_{resumed.checkpoint.epoch + 1}", self.machine())
         self.tracker.retire_failure(resumed.checkpoint.epoch)
         for key, value in resumed.changes.items():
-            self.tracker.set_tag(f"ideas.resumed.{key}", param_text(value))
+            self.tracker.set_tag(f"ideas.resumed.{key}", typed_text(value))
 
     def checkpoint(self, loop: LoopState) -> TrainingCheckpoint:
         """The run's checkpoint at ``loop``."""

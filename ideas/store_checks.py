@@ -23,24 +23,16 @@ SUPPORTED = (
     "set mlflow.tracking_uri to sqlite:///<file>, http(s)://<server>, a database "
     "(postgresql://, mysql://, mssql://, with its driver) or databricks[://<profile>]"
 )
-# The databases MLflow keeps runs in (SQLAlchemy dialects), and the pip package of each driver SQLAlchemy imports.
+# The databases MLflow keeps runs in (SQLAlchemy dialects); per driver SQLAlchemy imports, its pip package and what
+# it calls its connection timeout (seconds), so that checking an unreachable database is bounded.
 SQL_SCHEMES = ("postgresql", "mysql", "mssql")
-DRIVER_PACKAGES = {
-    "psycopg2": "psycopg2-binary",
-    "psycopg": "psycopg[binary]",
-    "mysqldb": "mysqlclient",
-    "pymysql": "PyMySQL",
-    "pyodbc": "pyodbc",
-    "pg8000": "pg8000",
-}
-# What each driver calls its connection timeout (seconds), so that checking an unreachable database is bounded.
-CONNECT_TIMEOUT = {
-    "psycopg2": "connect_timeout",
-    "psycopg": "connect_timeout",
-    "mysqldb": "connect_timeout",
-    "pymysql": "connect_timeout",
-    "pyodbc": "timeout",
-    "pg8000": "timeout",
+DRIVERS = {
+    "psycopg2": ("psycopg2-binary", "connect_timeout"),
+    "psycopg": ("psycopg[binary]", "connect_timeout"),
+    "mysqldb": ("mysqlclient", "connect_timeout"),
+    "pymysql": ("PyMySQL", "connect_timeout"),
+    "pyodbc": ("pyodbc", "timeout"),
+    "pg8000": ("pg8000", "timeout"),
 }
 # A locked SQLite store (another process writing) is waited for this long, with a notice every LOCK_NOTICE_S.
 LOCK_WAIT_S = 30.0
@@ -202,9 +194,9 @@ def _database_problem(uri: str) -> str | None:
     try:
         dialect.import_dbapi()
     except ImportError as exc:
-        package = DRIVER_PACKAGES.get(driver, driver)
+        package = DRIVERS.get(driver, (driver,))[0]
         return f"mlflow.tracking_uri={shown} needs the database driver {driver} ({exc}); pip install {package}"
-    timeout = {CONNECT_TIMEOUT[driver]: 10} if driver in CONNECT_TIMEOUT else {}
+    timeout = {DRIVERS[driver][1]: 10} if driver in DRIVERS else {}
     try:
         create_engine(url, connect_args=timeout).connect().close()
     except Exception as exc:  # any driver's connection error

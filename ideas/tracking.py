@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from ideas.failures import first_line
+from ideas.hyperparameters import typed_text
 from ideas.store_checks import holds_store
 
 
@@ -125,7 +126,7 @@ class MlflowTracker:
             where = f"new MLflow store {tracking_uri}" if created else tracking_uri
             print(f"tracking: new experiment '{experiment}' in {where}; its artifacts go to {artifacts}", flush=True)
         try:
-            mlflow.log_params({k: param_text(v) for k, v in params.items()})
+            mlflow.log_params({k: typed_text(v) for k, v in params.items()})
         except BaseException:
             self.end("FAILED")
             raise
@@ -314,10 +315,3 @@ def mark_run_failed(tracking_uri: str, run_id: str, reason: str) -> None:
     client = MlflowClient(tracking_uri)
     client.set_tag(run_id, FAILURE_TAG, reason)
     client.set_terminated(run_id, status="FAILED")
-
-
-def param_text(value: Any) -> str:
-    """A setting as the run logs it: ``[256,256]`` for a sequence (as typed on the command line), else ``str``."""
-    if isinstance(value, list | tuple):
-        return "[" + ",".join(str(v) for v in value) + "]"
-    return str(value)

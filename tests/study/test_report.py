@@ -9,13 +9,12 @@ import pytest
 import yaml
 from PIL import Image
 
-from ideas.hyperparameters import ConfigError
+from ideas.hyperparameters import ConfigError, typed_text
 from ideas.study.declaration import load_study, matches
 from ideas.study.launch import plan, runs_of
 from ideas.study.records import RunRecord, export_finished, read_exports, study_runs
 from ideas.study.report import ConfigResult, collect, comparison_table, summary_table, write_report
 from ideas.study.reuse import runs_with_reused, settings
-from ideas.tracking import param_text
 
 STEPS = [100, 200, 300, 400]
 STUDY = {
@@ -323,7 +322,7 @@ def test_a_reused_studys_run_counts_only_if_it_ran_with_every_setting(tmp_path):
     for experiment, seed, params, success in runs:
         mlflow.set_experiment(experiment)
         with mlflow.start_run():
-            mlflow.log_params({k: param_text(v) for k, v in params.items()} | {"seed": seed})
+            mlflow.log_params({k: typed_text(v) for k, v in params.items()} | {"seed": seed})
             for step in STEPS:
                 mlflow.log_metric("test/success_rate", success, step=step)
     found = runs_of(runs_with_reused(study, uri, None), study, "FetchReach", "fast")
