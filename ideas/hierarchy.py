@@ -47,7 +47,8 @@ Observation = dict[str, np.ndarray]
 class EpisodeRecord:
     """What one training episode left: each level's attempts as HER episodes (bottom-up), each level's
     hindsight windows (empty at the bottom and with ``hindsight_windows`` = 0) and, per level above the
-    bottom, how many subgoals it proposed, how many were reached, tested, and missed under test."""
+    bottom, how many subgoals it proposed, how many were already reached where proposed (stalled), reached at
+    the attempt's end, tested, and missed under test."""
 
     attempts: list[list[Episode]]
     windows: list[list[Episode]]
@@ -152,6 +153,8 @@ class EpisodeRunner:
         reached = space.reached(obs["achieved_goal"], subgoal)
         if record is not None:
             record.count(index, "subgoals")
+            if space.reached(origin, subgoal):  # nothing for the level below to do: the attempt stalls
+                record.count(index, "stalled")
             if reached:
                 record.count(index, "reached")
             if not (noise and not tested):

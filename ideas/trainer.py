@@ -28,7 +28,7 @@ from ideas.rollouts import RANK_SEED_OFFSET, EnvFactory, TrainingEnvs
 from ideas.settings import RunSettings
 from ideas.training_state import check_declared
 
-COUNTED = ("subgoals", "reached", "tested", "penalties")
+COUNTED = ("subgoals", "stalled", "reached", "tested", "penalties")
 
 
 class Trainer:
@@ -137,7 +137,8 @@ class Trainer:
 
     def _subgoal_metrics(self) -> dict[str, float]:
         """Per level above the bottom, over all workers' training episodes of the epoch: the share of subgoals
-        reached, the share tested, and the share of tested subgoals missed (each penalised)."""
+        reached, the share already reached where they were proposed (the attempt stalls), the share tested, and
+        the share of tested subgoals missed (each penalised)."""
         if not self.agent.in_hierarchy:
             return {}
         n_levels = len(self.agent.levels)
@@ -148,6 +149,7 @@ class Trainer:
         for i in range(1, n_levels):
             proposed, tested = counts[f"level{i}/subgoals"], counts[f"level{i}/tested"]
             metrics[f"level{i}/subgoal_success_rate"] = counts[f"level{i}/reached"] / max(proposed, 1.0)
+            metrics[f"level{i}/stalled_share"] = counts[f"level{i}/stalled"] / max(proposed, 1.0)
             metrics[f"level{i}/subgoal_test_share"] = tested / max(proposed, 1.0)
             metrics[f"level{i}/tested_missed_rate"] = counts[f"level{i}/penalties"] / max(tested, 1.0)
         return metrics

@@ -79,7 +79,17 @@ def test_a_reached_subgoal_stays_the_upper_levels_action():
     script(top, explore=0.2, greedy=0.2)  # x = 0.2: reached by the first attempt, overshot by the second
     record = trainer.collect_episode()
     np.testing.assert_allclose(record.attempts[1][0].actions[:, 0], [0.2, 0.4], atol=1e-6)
-    assert record.subgoal_counts == {"level1/subgoals": 2.0, "level1/reached": 1.0}
+    # The second subgoal is proposed where the point already stands: a stall.
+    assert record.subgoal_counts == {"level1/subgoals": 2.0, "level1/stalled": 1.0, "level1/reached": 1.0}
+
+
+def test_the_share_of_stalled_subgoals_is_logged_per_epoch():
+    trainer = point_agent()
+    bottom, top = trainer.agent.levels
+    script(bottom, explore=0.0, greedy=0.0)  # the point never moves from 0
+    script(top, explore=0.0, greedy=0.0)  # and every subgoal is x = 0, where it stands
+    history = trainer.learn()
+    assert [epoch["level1/stalled_share"] for epoch in history] == [1.0, 1.0]
 
 
 def test_relative_subgoals_are_offsets_from_where_they_are_proposed_and_hindsight_inverts_them():
