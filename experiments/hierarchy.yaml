@@ -26,13 +26,23 @@
 #     verdict is the IQM difference with its 95 % bootstrap interval and the exact Mann-Whitney test), and the
 #     curious hierarchy: `variance_sac-levels2w` against `sac-levels2w` on seeds 1-5 each (sac-levels2w's seeds
 #     1-3 count for both). No AntFourRooms run was made while the settings were developed.
+# Revised a third time, before any AntFourRooms run of this study and before AntReach's seeds 5-6: AntFourRooms'
+# settings are those its development seeds 901-902 chose (docs/tuning.md, "AntFourRooms at two levels"), pinned
+# below in place of the env's defaults: 3x128 networks and batch 256 (the defaults' 3x256 and 512 cost 2.9 h per
+# 500,000 env steps) and the Euler physics at half the simulator's cost (env.integrator=Euler env.timestep=0.005
+# env.frame_skip=80: the same 0.4 s control period, the same scripted-trot and do-nothing rates, BENCHMARKS.md),
+# about 1.5 h of training per run on one core of a 2-core AMD EPYC. Three levels join (`sac-levels3w`: 25 env steps per level-1 subgoal, 4
+# level-1 subgoals per level-2 subgoal, 5 per episode; level 2's subgoal offsets 4x level 1's; 20 updates per
+# level-2 subgoal, 100 per episode as level 1's; development seed 901), and every AntFourRooms configuration runs
+# seeds 1-5: 20 runs, about 30 core-hours, resumed across sessions. AntReach's two levels get seeds 5-6, for the
+# five seeds (2-6) the four-rooms issue asks of them.
 # Seeds of different configurations are not paired.
 name: hierarchy
 seeds: [1, 2, 3]
 threshold: 0.8
 environments:
   AntReach:                 # curious_sac's AntReach settings
-    seeds: [2, 3, 4]        # seed 1 developed the hierarchy's settings
+    seeds: [2, 3, 4, 5, 6]  # seed 1 developed the hierarchy's settings; 5-6 added by the third revision
     algorithm.n_critics: 2
     env.goal_range: 6.5
     env.start_range: 6.0
@@ -53,25 +63,28 @@ environments:
     configurations: [sac-levels2, sac-levels2w]
     seeds_per_configuration:
       sac-levels2: [2]      # replaced by sac-levels2w after seed 2 (see the top)
-  AntFourRooms:             # the env's defaults (ideas/conf/env/AntFourRooms.yaml), pinned
+  AntFourRooms:             # the env's defaults (ideas/conf/env/AntFourRooms.yaml) but for the physics, width, batch
+    seeds: [1, 2, 3, 4, 5]
     env.door_width: 2.0
     env.distance_threshold: 0.4
-    env.frame_skip: 40
+    env.integrator: Euler
+    env.timestep: 0.005
+    env.frame_skip: 80
     env.motor_gear: 30.0
     env.max_episode_steps: 500
     n_epochs: 25
     epoch_steps: 20000      # 500,000 env steps
     eval_episodes: 20
     algorithm.gamma: 0.99
-    algorithm.batch_size: 512
+    algorithm.hidden: [128, 128, 128]
+    algorithm.batch_size: 256
     algorithm.updates_per_step: 0.5
-    configurations: [sac-flat, sac-levels2w, variance_sac-levels2w]
-    seeds_per_configuration:
-      sac-levels2w: [1, 2, 3, 4, 5]
-      variance_sac-levels2w: [1, 2, 3, 4, 5]
+    configurations: [sac-flat, sac-levels2w, sac-levels3w, variance_sac-levels2w]
 comparisons:
   primary: {configuration: sac-levels2w, reference: sac-flat}
   secondary:
+    - {configuration: sac-levels3w, reference: sac-flat}
+    - {configuration: sac-levels3w, reference: sac-levels2w}
     - {configuration: variance_sac-levels2w, reference: sac-levels2w}
 configurations:             # the levels' settings AntReach's and AntFourRooms' configs bring, pinned
   sac-levels2:
@@ -81,6 +94,10 @@ configurations:             # the levels' settings AntReach's and AntFourRooms' 
     {algorithm: sac, hierarchy.levels: 2, hierarchy.time_scales: [25], hierarchy.subgoal_offset: [1.5, 1.5, 0.25],
      hierarchy.hindsight_windows: 24, hierarchy.algorithm.level1.updates_per_step: 5}
   sac-flat:     {algorithm: sac, hierarchy.levels: 1}
+  sac-levels3w:
+    {algorithm: sac, hierarchy.levels: 3, hierarchy.time_scales: [25, 4], hierarchy.subgoal_offset: [1.5, 1.5, 0.25],
+     hierarchy.hindsight_windows: 24, hierarchy.algorithm.level1.updates_per_step: 5,
+     +hierarchy.algorithm.level2.updates_per_step: 20}
   variance_sac-levels2w:
     {algorithm: variance_sac, hierarchy.levels: 2, hierarchy.time_scales: [25],
      hierarchy.subgoal_offset: [1.5, 1.5, 0.25], hierarchy.hindsight_windows: 24,
