@@ -34,7 +34,7 @@
 # about 1.5 h of training per run on one core of a 2-core AMD EPYC. Three levels join (`sac-levels3w`: 25 env steps per level-1 subgoal, 4
 # level-1 subgoals per level-2 subgoal, 5 per episode; level 2's subgoal offsets 4x level 1's; 20 updates per
 # level-2 subgoal, 100 per episode as level 1's; development seed 901), and every AntFourRooms configuration runs
-# seeds 1-5: 20 runs, about 30 core-hours, resumed across sessions. AntReach's two levels get seeds 5-6, for the
+# seeds 1-5: 20 runs, about 30 core-hours, continued where stopped. AntReach's two levels get seeds 5-6, for the
 # five seeds (2-6) the four-rooms issue asks of them.
 # Seeds of different configurations are not paired.
 name: hierarchy
