@@ -383,3 +383,29 @@ def test_subgoal_offsets_grow_with_the_env_steps_a_levels_subgoal_spans():
     np.testing.assert_allclose(middle.subgoal_offset, [0.1])  # subgoals of 2 env steps
     np.testing.assert_allclose(top.subgoal_offset, [0.2])  # subgoals of 2 x 2 env steps: twice as far
     np.testing.assert_allclose(top.subgoal(np.array([1.0], np.float32), np.array([0.5], np.float32)), [0.7])
+
+
+def test_at_three_levels_each_level_learns_from_what_the_level_below_reached():
+    hp = parse(SACHyperparameters, {"hidden": (8,), "batch_size": 4, "her_k": 0, "buffer_size": 64}, "algorithm")
+    point_line.make()
+
+    def make() -> gym.Env:
+        return gym.make(point_line.ID, max_episode_steps=8)
+
+    hierarchy = HierarchySettings(3, (2, 2), 0.0, 0.0)  # 2 env steps per middle subgoal, 2 middle ones per top one
+    trainer = build_trainer(SAC, make, [hp, hp, hp], parse(RunSettings, RUN | {"epoch_steps": 8}, ""), hierarchy)
+    bottom, middle, top = trainer.agent.levels
+    script(bottom, explore=1.0, greedy=1.0)  # +0.1 per env step
+    script(middle, explore=0.5, greedy=0.5)  # x = 0.5 every time: passed, never where an attempt ends
+    script(top, explore=0.9, greedy=0.9)  # x = 0.9: never reached
+    record = trainer.collect_episode()
+    (upper,) = record.attempts[2]
+    np.testing.assert_allclose(upper.observations[:, 0], [0.0, 0.4, 0.8], atol=1e-6)
+    np.testing.assert_allclose(upper.actions[:, 0], [0.4, 0.8], atol=1e-6)  # what the middle level reached
+    np.testing.assert_allclose(upper.desired_goals[:, 0], [0.8, 0.8])  # the env's goal
+    first, second = record.attempts[1]
+    np.testing.assert_allclose(first.actions[:, 0], [0.2, 0.4], atol=1e-6)  # what the bottom reached
+    np.testing.assert_allclose(second.actions[:, 0], [0.6, 0.8], atol=1e-6)
+    np.testing.assert_allclose(first.desired_goals[:, 0], [0.9, 0.9])  # the middle level's goal: the top's subgoal
+    assert [episode.desired_goals[0, 0] for episode in record.attempts[0]] == [0.5] * 4
+    assert record.subgoal_counts == {"level1/subgoals": 4.0, "level2/subgoals": 2.0}
