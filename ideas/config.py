@@ -49,9 +49,14 @@ class RunSpec:
         return registry.entry(self.env_name)
 
     @property
+    def episode_steps(self) -> int:
+        """Env steps per episode."""
+        return self.env_entry.horizon(self.env_params)
+
+    @property
     def horizons(self) -> tuple[int, ...]:
         """Actions per attempt of each level, bottom-up (one level: the env's episode)."""
-        return self.hierarchy.horizons(self.env_entry.horizon(self.env_params))
+        return self.hierarchy.horizons(self.episode_steps)
 
     def params(self, world_size: int) -> dict[str, Any]:
         """The whole resolved config as ``{dotted key: value}``, keys as typed on the command line; the
@@ -137,7 +142,7 @@ def _group(cfg: dict[str, Any], name: str) -> dict[str, Any]:
 
 def schedule_problem(spec: RunSpec) -> str | None:
     """One line if an epoch is not a whole number of episodes."""
-    horizon, steps = spec.env_entry.horizon(spec.env_params), spec.run.epoch_steps
+    horizon, steps = spec.episode_steps, spec.run.epoch_steps
     if steps % horizon == 0:
         return None
     return (
@@ -159,7 +164,7 @@ def batch_problem(spec: RunSpec) -> str | None:
 
 def time_scales_problem(spec: RunSpec) -> str | None:
     """One line if the episode is no whole number of the top level's subgoals (see ``HierarchySettings``)."""
-    return spec.hierarchy.horizons_problem(spec.env_entry.horizon(spec.env_params))
+    return spec.hierarchy.horizons_problem(spec.episode_steps)
 
 
 def goal_size_problem(spec: RunSpec) -> str | None:
