@@ -62,6 +62,9 @@ def walls(env: object) -> list[Wall]:
     return boxes
 
 
+PANELS_PER_ROW = 4
+
+
 def top_view(goal: np.ndarray) -> np.ndarray:
     """The x, y of a goal's first point; ``goal`` is (3 k,)."""
     return np.asarray(goal, np.float64)[:2]
@@ -86,9 +89,12 @@ def play(trainer: Trainer, seed: int) -> Trace:
 
 
 def figure(traces: list[Trace], threshold: float, title: str, arena: Sequence[Wall] = ()) -> Figure:
-    """One panel per trace, with the walls of ``arena`` (module docstring)."""
-    fig, axes = plt.subplots(1, len(traces), figsize=(4.2 * len(traces), 4.4), dpi=100, squeeze=False)
-    for i, (ax, trace) in enumerate(zip(axes[0], traces, strict=True)):
+    """One panel per trace, ``PANELS_PER_ROW`` to a row, with the walls of ``arena`` (module docstring)."""
+    columns, rows = min(len(traces), PANELS_PER_ROW), -(-len(traces) // PANELS_PER_ROW)
+    fig, axes = plt.subplots(rows, columns, figsize=(4.2 * columns, 4.4 * rows), dpi=100, squeeze=False)
+    for ax in axes.flat[len(traces):]:
+        ax.set_axis_off()
+    for i, (ax, trace) in enumerate(zip(axes.flat[: len(traces)], traces, strict=True)):
         for wall in arena:
             corner = wall.centre - wall.half
             ax.add_patch(plt.Rectangle(corner, *(2 * wall.half), color="dimgray", alpha=0.8, lw=0))
@@ -105,7 +111,7 @@ def figure(traces: list[Trace], threshold: float, title: str, arena: Sequence[Wa
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")
         ax.grid(alpha=0.3)
-    axes[0][0].legend(fontsize=7, loc="best")
+    axes.flat[0].legend(fontsize=7, loc="best")
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     return fig

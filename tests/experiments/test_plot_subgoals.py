@@ -40,6 +40,16 @@ def test_the_figure_has_one_panel_per_episode_with_its_subgoals(tmp_path):
     assert plot.draw([one], 0.1, "one episode", tmp_path / "subgoals.png").is_file()
 
 
+def test_more_episodes_than_a_row_holds_wrap_onto_further_rows():
+    plot = load_script("experiments/plot_subgoals.py")
+    trace = plot.Trace(path=[np.zeros(2), np.ones(2)], goal=np.ones(2))
+    fig = plot.figure([trace] * (plot.PANELS_PER_ROW + 2), threshold=0.1, title="six episodes")
+    rows = {round(ax.get_position().y0, 3) for ax in fig.axes if ax.get_title().startswith("test episode")}
+    assert len([ax for ax in fig.axes if ax.get_title().startswith("test episode")]) == plot.PANELS_PER_ROW + 2
+    assert len(rows) == 2
+    assert sum(not ax.axison for ax in fig.axes) == plot.PANELS_PER_ROW - 2  # the second row's empty places
+
+
 def test_the_four_rooms_walls_are_the_arenas_four_and_the_six_pieces_between_its_doorways():
     plot = load_script("experiments/plot_subgoals.py")
     params = ENVS["AntFourRooms"].Parameters()
