@@ -12,6 +12,11 @@ from tests.conftest import load_script
 from tests.test_hierarchy import point_agent, script
 
 
+def episode_panels(fig) -> list:
+    """The figure's panels of test episodes (titled "test episode N: …")."""
+    return [ax for ax in fig.axes if ax.get_title().startswith("test episode")]
+
+
 def test_a_trace_holds_the_path_and_each_subgoal_from_where_it_was_proposed():
     # Subgoal offsets of 0.3 · 0.5 = +0.15 from where each is proposed; the bottom moves 0.1 per step; H = 2.
     plot = load_script("experiments/plot_subgoals.py")
@@ -33,7 +38,7 @@ def test_the_figure_has_one_panel_per_episode_with_its_subgoals(tmp_path):
     one = plot.Trace(path=[np.zeros(2), np.ones(2)], proposals=[(np.zeros(2), np.ones(2))], goal=np.ones(2))
     two = plot.Trace(path=[np.zeros(2), np.ones(2)], proposals=[(np.zeros(2), np.ones(2))] * 2, goal=np.ones(2))
     fig = plot.figure([one, two], threshold=0.1, title="two episodes")
-    panels = [ax for ax in fig.axes if ax.get_title().startswith("test episode")]
+    panels = episode_panels(fig)
     assert len(panels) == 2
     # Per panel: one marker per subgoal, and the start.
     assert [sum(len(c.get_offsets()) for c in ax.collections) for ax in panels] == [1 + 1, 2 + 1]
@@ -44,9 +49,9 @@ def test_more_episodes_than_a_row_holds_wrap_onto_further_rows():
     plot = load_script("experiments/plot_subgoals.py")
     trace = plot.Trace(path=[np.zeros(2), np.ones(2)], goal=np.ones(2))
     fig = plot.figure([trace] * (plot.PANELS_PER_ROW + 2), threshold=0.1, title="six episodes")
-    rows = {round(ax.get_position().y0, 3) for ax in fig.axes if ax.get_title().startswith("test episode")}
-    assert len([ax for ax in fig.axes if ax.get_title().startswith("test episode")]) == plot.PANELS_PER_ROW + 2
-    assert len(rows) == 2
+    panels = episode_panels(fig)
+    assert len(panels) == plot.PANELS_PER_ROW + 2
+    assert len({round(ax.get_position().y0, 3) for ax in panels}) == 2  # two rows
     assert sum(not ax.axison for ax in fig.axes) == plot.PANELS_PER_ROW - 2  # the second row's empty places
 
 
