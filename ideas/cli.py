@@ -5,7 +5,7 @@ from __future__ import annotations
 import contextlib
 import sys
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
 
@@ -13,11 +13,10 @@ from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from ideas import mpi
-from ideas.command_line import CommandLine, command_line_problem, composed
+from ideas.command_line import CommandLine, command_line_problem, composed, job_config, plain
 from ideas.exit_codes import EXIT_BAD_INPUT
 from ideas.failures import first_line
 from ideas.hyperparameters import ConfigError
-from ideas.override_quoting import hydra_quoted
 from ideas.writable import unwritable_ancestor
 
 if TYPE_CHECKING:
@@ -39,12 +38,14 @@ class Preflight:
     """What :func:`preflight` settled before Hydra starts.
 
     Attributes:
-        overrides: Hydra overrides to add (a resume's: its own run directory, its Hydra files beside the run's).
-        run: the validated run (None for a sweep, whose jobs are validated as they start, or for ``--cfg``).
+        job: a single run's config, composed once with Hydra's node, which Hydra's job runs as it is (None for a
+            sweep, whose jobs Hydra composes and each is validated as it starts, for ``--cfg``, or for a command
+            line left to Hydra).
+        run: the validated run (None where ``job`` is).
         lock: a resumed run's directory, already claimed (see :mod:`ideas.run_directory`).
     """
 
-    overrides: list[str] = field(default_factory=list)
+    job: DictConfig | None = None
     run: ValidatedRun | None = None
     lock: IO[str] | None = None
 
@@ -65,18 +66,19 @@ def preflight(argv: list[str], config_dir: Path) -> Preflight:
     problem = command_line_problem(cmd, config_dir)
     if problem:
         raise ConfigError(problem)
-    config = composed(cmd, config_dir)
     if cmd.multirun or cmd.printing:
+        composed(cmd, config_dir)
         return Preflight()
-    run = validate(config, list(cmd.overrides))
+    job = job_config(cmd, config_dir, mpi_overrides(list(cmd.overrides)))
+    run = validate(plain(job), list(cmd.overrides))
     if run.resumed is None:
-        return Preflight(run=run)
-    overrides = resume_overrides(cmd, run.resumed.run_dir)
-    return Preflight(overrides, run, claim_on_root(run.resumed.run_dir, resuming=True))
+        return Preflight(job, run)
+    continue_in_place(job, cmd, run.resumed.run_dir)
+    return Preflight(job, run, claim_on_root(run.resumed.run_dir, resuming=True))
 
 
-def resume_overrides(cmd: CommandLine, run_dir: Path) -> list[str]:
-    """Hydra's output directory for a resume: the run's own (its ``train.log`` appended), with this command's
+def continue_in_place(job: DictConfig, cmd: CommandLine, run_dir: Path) -> None:
+    """Point a resume's Hydra job at the run's own directory (its ``train.log`` appended), with this command's
     Hydra files in ``.hydra/resume-<time>`` so the run's ``.hydra`` stays as it was started.
 
     Raises:
@@ -84,16 +86,18 @@ def resume_overrides(cmd: CommandLine, run_dir: Path) -> list[str]:
     """
     from datetime import datetime
 
+    from omegaconf import open_dict, read_write
+
     given = cmd.values().get("hydra.run.dir")
     if given is not None and Path(str(given)).resolve() != run_dir:
         raise ConfigError(
             f"resume: the run continues in its own directory {run_dir}, not in hydra.run.dir={given}; "
             "drop hydra.run.dir"
         )
-    overrides = [f"hydra.run.dir={hydra_quoted(str(run_dir))}"]
-    if mpi.is_root():
-        overrides.append(f"hydra.output_subdir=.hydra/resume-{datetime.now():%Y-%m-%d_%H-%M-%S-%f}")
-    return overrides
+    with read_write(job.hydra), open_dict(job.hydra):
+        job.hydra.run.dir = str(run_dir).replace("${", "\\${")  # a path, not an interpolation
+        if mpi.is_root():
+            job.hydra.output_subdir = f".hydra/resume-{datetime.now():%Y-%m-%d_%H-%M-%S-%f}"
 
 
 def validate(config: dict[str, Any], overrides: list[str]) -> ValidatedRun:
@@ -261,13 +265,15 @@ def claim_on_root(output_dir: Path, resuming: bool) -> IO[str] | None:
 
 
 def mpi_overrides(argv: list[str]) -> list[str]:
-    """Extra Hydra overrides so all MPI ranks share rank 0's output directory and only rank 0 writes logs."""
+    """Extra Hydra overrides so all MPI ranks share rank 0's output directory (a resume's is its run's) and only
+    rank 0 writes logs."""
     if mpi.world_size() == 1:
         return []
     from datetime import datetime
 
     extra = []
-    if not any(a.startswith("hydra.run.dir=") for a in argv):
+    placed = any(a.startswith("hydra.run.dir=") or (a.startswith("resume=") and a != "resume=null") for a in argv)
+    if not placed:
         run_dir = mpi.broadcast(datetime.now().strftime("outputs/%Y-%m-%d/%H-%M-%S-%f") if mpi.is_root() else None)
         extra.append(f"hydra.run.dir={run_dir}")
     if not mpi.is_root():

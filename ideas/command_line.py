@@ -8,6 +8,7 @@ Nothing here imports torch, MLflow or gymnasium, so a mistake on the command lin
 
 from __future__ import annotations
 
+import copy
 import os
 import re
 from collections.abc import Callable
@@ -24,6 +25,7 @@ PLAIN_FLAGS = (*MULTIRUN, "--resolve", "-r", "--run")
 PRINTING_FLAGS = ("--cfg", "-c")  # Hydra prints the config and exits: no run to validate
 OUTPUT_DIRS = {"hydra.run.dir": "outputs", "hydra.sweep.dir": "multirun"}
 SEARCHPATH = "hydra.searchpath="
+JOB_NAME = "train"  # Hydra's job name: its log is <run dir>/train.log
 SYNTAX_FIX = "quote a value that holds spaces or non-ASCII characters: key='value'"
 
 
@@ -212,14 +214,32 @@ def composed(cmd: CommandLine, config_dir: Path) -> dict[str, Any]:
     Raises:
         ConfigError: an unknown group option or key, or bad syntax; one line naming the fix.
     """
-    from hydra.errors import HydraException, MissingConfigException
-    from omegaconf import OmegaConf
-    from omegaconf.errors import OmegaConfBaseException
-
     # Hydra's own keys stay out, except the search path, which can bring config groups (a user's plugin).
     overrides = [first_value(o) for o in cmd.overrides if not o.startswith("hydra.") or o.startswith(SEARCHPATH)]
+    return plain(checked_composition(config_dir, overrides))
+
+
+def job_config(cmd: CommandLine, config_dir: Path, extra: list[str]) -> Any:
+    """The one config of a single run: ``cmd``'s overrides and ``extra`` (Hydra keys the entry adds) composed with
+    Hydra's node, as Hydra's own run would compose them; Hydra's job runs it as it is (an OmegaConf
+    ``DictConfig``).
+
+    Raises:
+        ConfigError: an unknown group option or key, or bad syntax; one line naming the fix.
+    """
+    return checked_composition(config_dir, [*cmd.overrides, *extra], hydra_node=True)
+
+
+def checked_composition(config_dir: Path, overrides: list[str], hydra_node: bool = False) -> Any:
+    """:func:`compose_config`, Hydra's refusal of an override told in one line.
+
+    Raises:
+        ConfigError: an unknown group option or key, or bad syntax; one line naming the fix.
+    """
+    from hydra.errors import HydraException, MissingConfigException
+
     try:
-        config = compose_config(config_dir, overrides)
+        return compose_config(config_dir, overrides, hydra_node)
     except MissingConfigException as exc:
         from ideas.algorithm_configs import BASE
 
@@ -230,24 +250,39 @@ def composed(cmd: CommandLine, config_dir: Path) -> dict[str, Any]:
         ) from None
     except HydraException as exc:
         raise ConfigError(composition_message(str(exc).splitlines()[0], overrides, config_dir)) from None
+
+
+def plain(config: Any) -> dict[str, Any]:
+    """A composed config as a plain dict, interpolations resolved, without Hydra's node (whose run-time keys are
+    set only when its job starts).
+
+    Raises:
+        ConfigError: an interpolation that cannot be resolved.
+    """
+    from omegaconf import OmegaConf, open_dict, read_write
+    from omegaconf.errors import OmegaConfBaseException
+
+    config = copy.deepcopy(config)
+    with read_write(config), open_dict(config):
+        config.pop("hydra", None)
     try:
-        container = OmegaConf.to_container(config, resolve=True)
+        return OmegaConf.to_container(config, resolve=True)
     except OmegaConfBaseException as exc:
         raise ConfigError(f"{str(exc).splitlines()[0]}; check the interpolations of the overrides") from None
-    container.pop("hydra", None)
-    return container
 
 
-def compose_config(config_dir: Path, overrides: list[str]) -> Any:
-    """Hydra's composition of ``config_dir``'s ``config.yaml`` with ``overrides``: an OmegaConf ``DictConfig``.
+def compose_config(config_dir: Path, overrides: list[str], hydra_node: bool = False) -> Any:
+    """Hydra's composition of ``config_dir``'s ``config.yaml`` with ``overrides``: an OmegaConf ``DictConfig``,
+    with Hydra's own node if ``hydra_node`` (its job named ``train``, as ``@hydra.main`` names it after the
+    script).
 
     Raises:
         HydraException: an override Hydra refuses.
     """
     from hydra import compose, initialize_config_dir
 
-    with initialize_config_dir(config_dir=str(config_dir.resolve()), version_base=None):
-        return compose("config", overrides=overrides)
+    with initialize_config_dir(config_dir=str(config_dir.resolve()), job_name=JOB_NAME, version_base=None):
+        return compose("config", overrides=overrides, return_hydra_config=hydra_node)
 
 
 def composition_message(first: str, overrides: list[str], config_dir: Path) -> str:

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 
 from ideas import mpi
 from ideas.cli import Preflight, mpi_overrides, preflight, run_job, sweep_job_label
+from ideas.command_line import JOB_NAME
 from ideas.config import CONFIG_DIR
 from ideas.exit_codes import EXIT_BAD_INPUT
 from ideas.help_text import help_text
@@ -47,10 +48,11 @@ def main() -> None:
         if mpi.is_root():
             print(f"error: {exc}", file=sys.stderr)
         sys.exit(EXIT_BAD_INPUT)
-    sys.argv += checked.overrides
+    if checked.job is not None:
+        sys.exit(run_single(checked))
     sys.argv += mpi_overrides(sys.argv[1:])
     sweep = Sweep()
-    run_hydra(checked, sweep)
+    run_hydra(sweep)
     if sweep.jobs and mpi.is_root():
         print(sweep.summary())
     if sweep.failed:
@@ -58,8 +60,35 @@ def main() -> None:
         sys.exit(1)
 
 
-def run_hydra(checked: Preflight, sweep: Sweep) -> None:
-    """Run the Hydra app: one job (validated by ``checked``), or a sweep's jobs, each validated as it starts."""
+def run_single(checked: Preflight) -> int:
+    """Run the single job whose config :func:`ideas.cli.preflight` composed and validated, as Hydra's own run does
+    (its output folder, ``.hydra`` files, logging and callbacks) without composing it a second time; returns the
+    exit code."""
+    from hydra import initialize_config_dir
+    from hydra._internal.callbacks import Callbacks
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.core.utils import run_job as run_hydra_job
+    from hydra.types import HydraContext, RunMode
+    from omegaconf import DictConfig, read_write
+
+    def hydra_task(cfg: DictConfig) -> int:
+        return run_job(cfg, checked)
+
+    job = checked.job
+    with read_write(job.hydra):
+        job.hydra.mode = RunMode.RUN  # as Hydra's own run sets it
+    callbacks = Callbacks(job)
+    with initialize_config_dir(config_dir=str(CONFIG_DIR), job_name=JOB_NAME, version_base=None):
+        context = HydraContext(config_loader=GlobalHydra.instance().config_loader(), callbacks=callbacks)
+        callbacks.on_run_start(config=job, config_name="config")
+        result = run_hydra_job(hydra_task, job, "hydra.run.dir", None, context)
+        callbacks.on_run_end(config=job, config_name="config", job_return=result)
+    return result.return_value  # raises what the job raised
+
+
+def run_hydra(sweep: Sweep) -> None:
+    """Run the Hydra app on a command line Hydra composes itself: a sweep's jobs, each validated as it starts,
+    ``--cfg``, or a command line with flags that change where the config comes from."""
     import hydra
     from omegaconf import DictConfig
 
@@ -67,7 +96,7 @@ def run_hydra(checked: Preflight, sweep: Sweep) -> None:
     def hydra_task(cfg: DictConfig) -> None:
         """Train; exit non-zero on failure (in a sweep: record it and go on)."""
         label = sweep_job_label()
-        code = run_job(cfg, checked if label is None else None)
+        code = run_job(cfg)
         if label is None:
             if code:
                 sys.exit(code)

@@ -94,9 +94,8 @@ def test_a_changed_checkpoint_is_refused(tmp_path, checkpointed_run):
 def test_resume_writes_into_its_own_directory_and_hydra_keeps_the_runs_files(tmp_path, checkpointed_run):
     run_dir, _ = checkpointed_run()
     checked = resumption(f"resume={run_dir}")
-    run_dir_override, subdir = checked.overrides
-    assert run_dir_override == f"hydra.run.dir='{run_dir}'"
-    assert subdir.startswith("hydra.output_subdir=.hydra/resume-")
+    assert checked.job.hydra.run.dir == str(run_dir)
+    assert checked.job.hydra.output_subdir.startswith(".hydra/resume-")
     message = refusal(f"resume={run_dir}", f"hydra.run.dir={tmp_path / 'elsewhere'}")
     assert message.startswith(f"resume: the run continues in its own directory {run_dir}, not in hydra.run.dir=")
 
