@@ -60,7 +60,7 @@ def tracking_uri_problem(uri: str) -> str | None:
                 f"{SUPPORTED} (or set MLFLOW_ALLOW_FILE_STORE=true to use it anyway)"
             )
         return _unwritable(Path(rest.removeprefix("//")), uri)
-    return _unreachable(uri) or _not_mlflow(uri)
+    return _not_mlflow(uri)
 
 
 def _sqlite_problem(uri: str, rest: str) -> str | None:
@@ -247,24 +247,12 @@ def _mlflow_version() -> str:
     return version("mlflow")
 
 
-def _unreachable(uri: str) -> str | None:
-    import urllib.error
-    import urllib.request
-
-    try:
-        urllib.request.urlopen(uri.rstrip("/") + "/health", timeout=5).close()
-    except (urllib.error.URLError, OSError, ValueError) as exc:
-        return (
-            f"mlflow.tracking_uri={uri} is unreachable ({getattr(exc, 'reason', exc)}); start the server or {SUPPORTED}"
-        )
-    return None
-
-
 MLFLOW_PROBE = "/api/2.0/mlflow/experiments/search?max_results=1"
 
 
 def _not_mlflow(uri: str) -> str | None:
-    """One line if the server at ``uri`` answers, but not as an MLflow tracking server (or refuses this user)."""
+    """One line if the server at ``uri`` does not answer, or answers but not as an MLflow tracking server (or
+    refuses this user)."""
     import base64
     import json
     import urllib.error
@@ -278,7 +266,7 @@ def _not_mlflow(uri: str) -> str | None:
         request.add_header("Authorization", "Basic " + base64.b64encode(user.encode()).decode())
     try:
         with urllib.request.urlopen(request, timeout=10) as response:
-            json.loads(response.read())
+            body = response.read()
     except urllib.error.HTTPError as exc:
         if exc.code in (401, 403):
             return (
@@ -286,10 +274,12 @@ def _not_mlflow(uri: str) -> str | None:
                 "MLFLOW_TRACKING_PASSWORD (or MLFLOW_TRACKING_TOKEN)"
             )
         return _not_mlflow_line(uri, f"HTTP {exc.code}")
-    except (urllib.error.URLError, OSError) as exc:
+    except (urllib.error.URLError, OSError, ValueError) as exc:
         return (
             f"mlflow.tracking_uri={uri} is unreachable ({getattr(exc, 'reason', exc)}); start the server or {SUPPORTED}"
         )
+    try:
+        json.loads(body)
     except ValueError:
         return _not_mlflow_line(uri, "not JSON")
     return None

@@ -247,16 +247,15 @@ def test_artifacts_that_cannot_be_logged_are_named_in_the_summary_and_a_tag(stor
 
 
 class Answers(http.server.BaseHTTPRequestHandler):
-    """A web server that is up (``/health``) and answers every other GET with ``status`` and ``body``."""
+    """A web server that answers every GET with ``status`` and ``body``."""
 
     status = 404
     body = b"<html>not here</html>"
 
     def do_GET(self) -> None:
-        ok = self.path == "/health"
-        self.send_response(200 if ok else self.status)
+        self.send_response(self.status)
         self.end_headers()
-        self.wfile.write(b"OK" if ok else self.body)
+        self.wfile.write(self.body)
 
     def log_message(self, *args) -> None:
         """Quiet."""
