@@ -4,7 +4,8 @@
 ``mpirun -np N python -m ideas.train ...`` runs N workers.
 
 The command line is checked before Hydra starts (:func:`ideas.cli.preflight`): a mistake is refused in one
-line and leaves nothing behind. A sweep (``-m``) ends with a summary of its jobs.
+line and leaves nothing behind, and a single run's config is composed there once. A sweep (``-m``) ends with a
+summary of its jobs.
 """
 
 from __future__ import annotations
@@ -37,7 +38,8 @@ class Sweep:
 
 
 def main() -> None:
-    """Check the command line in one line first (Hydra's own reports span many), then hand it to Hydra."""
+    """Check the command line in one line first (Hydra's own reports span many), then run Hydra's job on the
+    config the checks composed (a sweep, ``--cfg`` or a command line Hydra must read itself: Hydra's app)."""
     argv = sys.argv[1:]
     try:
         if "--help" in argv or "-h" in argv:
@@ -49,7 +51,10 @@ def main() -> None:
             print(f"error: {exc}", file=sys.stderr)
         sys.exit(EXIT_BAD_INPUT)
     if checked.job is not None:
-        sys.exit(run_single(checked))
+        code = run_single(checked)
+        if code:
+            sys.exit(code)
+        return
     sys.argv += mpi_overrides(sys.argv[1:])
     sweep = Sweep()
     run_hydra(sweep)
