@@ -36,6 +36,17 @@
 # level-2 subgoal, 100 per episode as level 1's; development seed 901), and every AntFourRooms configuration runs
 # seeds 1-5: 20 runs, about 30 core-hours, continued where stopped. AntReach's two levels get seeds 5-6, for the
 # five seeds (2-6) the four-rooms issue asks of them.
+# Revised a fourth time, after its AntFourRooms two-level seed 1 had run (`sac-levels2w`: 0.42 of 50 test episodes,
+# exported) and before any other two- or three-level AntFourRooms run finished: the development seeds 901-902
+# (docs/tuning.md, "AntFourRooms at two levels") found that the lower level misses subgoals below the torso, and
+# that subgoal heights within 0.05 m of the torso (`hierarchy.subgoal_offset: [1.5, 1.5, 0.05]`) lift its subgoal
+# success and the agents' test success; the rule that adopts them was written before those runs ended. The
+# AntFourRooms configurations with levels are now `sac-levels2z`, `sac-levels3z` and `variance_sac-levels2z`
+# (the `…w` ones with the lower heights; three levels' level-2 heights are 4x, 0.2 m, held in the same box), seeds
+# 1-5 each; `sac-levels2w` keeps its seed 1, reported beside them (its seed 2, stopped at 120,000 env steps, is not
+# continued). The primary comparison is `sac-levels2z` against `sac-flat` (target: IQM >= 0.6); the secondary ones
+# are three levels against flat and against two, and variance_sac against sac at two levels. AntReach keeps its
+# settings (±0.25 m).
 # Seeds of different configurations are not paired.
 name: hierarchy
 seeds: [1, 2, 3]
@@ -79,13 +90,15 @@ environments:
     algorithm.hidden: [128, 128, 128]
     algorithm.batch_size: 256
     algorithm.updates_per_step: 0.5
-    configurations: [sac-flat, sac-levels2w, sac-levels3w, variance_sac-levels2w]
+    configurations: [sac-flat, sac-levels2z, sac-levels3z, variance_sac-levels2z, sac-levels2w]
+    seeds_per_configuration:
+      sac-levels2w: [1]     # the third revision's heights (see the top)
 comparisons:
-  primary: {configuration: sac-levels2w, reference: sac-flat}
+  primary: {configuration: sac-levels2z, reference: sac-flat}
   secondary:
-    - {configuration: sac-levels3w, reference: sac-flat}
-    - {configuration: sac-levels3w, reference: sac-levels2w}
-    - {configuration: variance_sac-levels2w, reference: sac-levels2w}
+    - {configuration: sac-levels3z, reference: sac-flat}
+    - {configuration: sac-levels3z, reference: sac-levels2z}
+    - {configuration: variance_sac-levels2z, reference: sac-levels2z}
 configurations:             # the levels' settings AntReach's and AntFourRooms' configs bring, pinned
   sac-levels2:
     {algorithm: sac, hierarchy.levels: 2, hierarchy.time_scales: [25], hierarchy.subgoal_offset: [1.5, 1.5, 0.25],
@@ -94,11 +107,14 @@ configurations:             # the levels' settings AntReach's and AntFourRooms' 
     {algorithm: sac, hierarchy.levels: 2, hierarchy.time_scales: [25], hierarchy.subgoal_offset: [1.5, 1.5, 0.25],
      hierarchy.hindsight_windows: 24, hierarchy.algorithm.level1.updates_per_step: 5}
   sac-flat:     {algorithm: sac, hierarchy.levels: 1}
-  sac-levels3w:
-    {algorithm: sac, hierarchy.levels: 3, hierarchy.time_scales: [25, 4], hierarchy.subgoal_offset: [1.5, 1.5, 0.25],
+  sac-levels2z:
+    {algorithm: sac, hierarchy.levels: 2, hierarchy.time_scales: [25], hierarchy.subgoal_offset: [1.5, 1.5, 0.05],
+     hierarchy.hindsight_windows: 24, hierarchy.algorithm.level1.updates_per_step: 5}
+  sac-levels3z:
+    {algorithm: sac, hierarchy.levels: 3, hierarchy.time_scales: [25, 4], hierarchy.subgoal_offset: [1.5, 1.5, 0.05],
      hierarchy.hindsight_windows: 24, hierarchy.algorithm.level1.updates_per_step: 5,
      +hierarchy.algorithm.level2.updates_per_step: 20}
-  variance_sac-levels2w:
+  variance_sac-levels2z:
     {algorithm: variance_sac, hierarchy.levels: 2, hierarchy.time_scales: [25],
-     hierarchy.subgoal_offset: [1.5, 1.5, 0.25], hierarchy.hindsight_windows: 24,
+     hierarchy.subgoal_offset: [1.5, 1.5, 0.05], hierarchy.hindsight_windows: 24,
      hierarchy.algorithm.level1.updates_per_step: 5}
