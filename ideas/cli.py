@@ -41,7 +41,7 @@ class Preflight:
         job: a single run's config, composed once with Hydra's node, which Hydra's job runs as it is (None for a
             sweep, whose jobs Hydra composes and each is validated as it starts, for ``--cfg``, or for a command
             line left to Hydra).
-        run: the validated run (None where ``job`` is).
+        run: the validated run of ``job`` (None without one).
         lock: a resumed run's directory, already claimed (see :mod:`ideas.run_directory`).
     """
 

@@ -39,7 +39,7 @@ class Sweep:
 
 def main() -> None:
     """Check the command line in one line first (Hydra's own reports span many), then run Hydra's job on the
-    config the checks composed (a sweep, ``--cfg`` or a command line Hydra must read itself: Hydra's app)."""
+    config the checks composed; a sweep, ``--cfg`` or a command line Hydra must read itself goes to Hydra's app."""
     argv = sys.argv[1:]
     try:
         if "--help" in argv or "-h" in argv:
