@@ -55,6 +55,15 @@ def best_by(seconds: float, history: Sequence[Evaluation]) -> float:
     return max((e.success for e in history if e.train_seconds <= seconds), default=0.0)
 
 
+def prepare_child(cores: Sequence[int]) -> None:
+    """In a run's process, before it starts: Ctrl-C back to its default, since :meth:`TrainingProcess.stop` sends
+    it (a shell without job control starts background jobs with SIGINT ignored, and a run started from one
+    would not stop until its own handler is installed), and pinned to ``cores`` (all if empty)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    if cores:
+        os.sched_setaffinity(0, set(cores))
+
+
 class TrainingProcess:
     """``experiment/train.py`` with ``overrides`` in its own run directory, as a subprocess whose MLflow run is
     read while it trains. ``cores``: the CPUs it may run on (``os.sched_setaffinity``), so runs side by side
@@ -70,9 +79,11 @@ class TrainingProcess:
             f"mlflow.tracking_uri={hydra_quoted(tracking_uri)}",
         ]
         self.log = (run_dir.parent / f"{run_dir.name}.out").open("w")
-        pin = (lambda: os.sched_setaffinity(0, set(cores))) if cores else None
         self.process = subprocess.Popen(
-            [sys.executable, str(TRAIN), *args], stdout=self.log, stderr=subprocess.STDOUT, preexec_fn=pin
+            [sys.executable, str(TRAIN), *args],
+            stdout=self.log,
+            stderr=subprocess.STDOUT,
+            preexec_fn=lambda: prepare_child(cores),
         )
         self._run_id: str | None = None
         self.stopped = False
