@@ -273,16 +273,23 @@ def plain(config: Any) -> dict[str, Any]:
 
 def compose_config(config_dir: Path, overrides: list[str], hydra_node: bool = False) -> Any:
     """Hydra's composition of ``config_dir``'s ``config.yaml`` with ``overrides``: an OmegaConf ``DictConfig``,
-    with Hydra's own node if ``hydra_node`` (its job named ``train``, as ``@hydra.main`` names it after the
-    script).
+    with Hydra's own node if ``hydra_node``.
 
     Raises:
         HydraException: an override Hydra refuses.
     """
-    from hydra import compose, initialize_config_dir
+    from hydra import compose
 
-    with initialize_config_dir(config_dir=str(config_dir.resolve()), job_name=JOB_NAME, version_base=None):
+    with hydra_initialized(config_dir):
         return compose("config", overrides=overrides, return_hydra_config=hydra_node)
+
+
+def hydra_initialized(config_dir: Path) -> Any:
+    """A context in which Hydra reads ``config_dir`` and names its job ``train``, as ``@hydra.main`` names it after
+    the script (its log is ``<run dir>/train.log``): where a config is composed and where its job runs."""
+    from hydra import initialize_config_dir
+
+    return initialize_config_dir(config_dir=str(config_dir.resolve()), job_name=JOB_NAME, version_base=None)
 
 
 def composition_message(first: str, overrides: list[str], config_dir: Path) -> str:

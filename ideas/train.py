@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 from ideas import mpi
 from ideas.cli import Preflight, mpi_overrides, preflight, run_job, sweep_job_label
-from ideas.command_line import JOB_NAME
+from ideas.command_line import hydra_initialized
 from ideas.config import CONFIG_DIR
 from ideas.exit_codes import EXIT_BAD_INPUT
 from ideas.help_text import help_text
@@ -69,7 +69,6 @@ def run_single(checked: Preflight) -> int:
     """Run the single job whose config :func:`ideas.cli.preflight` composed and validated, as Hydra's own run does
     (its output folder, ``.hydra`` files, logging and callbacks) without composing it a second time; returns the
     exit code."""
-    from hydra import initialize_config_dir
     from hydra._internal.callbacks import Callbacks
     from hydra.core.global_hydra import GlobalHydra
     from hydra.core.utils import run_job as run_hydra_job
@@ -83,7 +82,7 @@ def run_single(checked: Preflight) -> int:
     with read_write(job.hydra):
         job.hydra.mode = RunMode.RUN  # as Hydra's own run sets it
     callbacks = Callbacks(job)
-    with initialize_config_dir(config_dir=str(CONFIG_DIR), job_name=JOB_NAME, version_base=None):
+    with hydra_initialized(CONFIG_DIR):
         context = HydraContext(config_loader=GlobalHydra.instance().config_loader(), callbacks=callbacks)
         callbacks.on_run_start(config=job, config_name="config")
         result = run_hydra_job(hydra_task, job, "hydra.run.dir", None, context)
